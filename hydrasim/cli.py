@@ -1,0 +1,142 @@
+"""The ``hydrasim`` command line.
+
+    hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
+    hydrasim validate CIRCUIT.yaml
+    hydrasim types [TYPE]
+
+Errors end with a non-zero exit code and one explained paragraph per fault,
+never a Python traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from hydrasim.errors import HydrasimError
+
+
+def _progress_printer(stream=sys.stderr):
+    start = time.perf_counter()
+    state = {"shown": False}
+
+    def show(t, t_end):
+        el = time.perf_counter() - start
+        if el > 2.0 or state["shown"]:
+            state["shown"] = True
+            stream.write(f"\r  simulated {t:8.3f} / {t_end:g} s   ({el:5.1f} s wall)")
+            stream.flush()
+            if t >= t_end:
+                stream.write("\n")
+    return show
+
+
+def cmd_simulate(args) -> int:
+    import hydrasim
+    from hydrasim.assembly import assemble
+    circuit = hydrasim.load_circuit(args.circuit)
+    model = assemble(circuit)
+    from hydrasim.solve import warm_up
+    jit = warm_up(model)
+    if jit > 3.0:
+        print(f"compiled the residual kernels in {jit:.1f} s (first run after install only)")
+    t0 = time.perf_counter()
+    result = hydrasim.simulate(model, t_end=args.t_end, output_step=args.output_step,
+                               progress=_progress_printer())
+    wall = time.perf_counter() - t0
+    out = args.output or os.path.splitext(os.path.basename(args.circuit))[0] + ".csv"
+    if os.path.abspath(out) == os.path.abspath(args.circuit):
+        raise HydrasimError(f"refusing to write the result over the circuit file {out}")
+    names = args.traces.split(",") if args.traces else None
+    if names:
+        for n in names:
+            result[n]   # raises a KeyError with suggestions
+    result.to_csv(out, names)
+    st = result.stats
+    print(f"{circuit.name}: {result.t[-1]:g} s simulated in {wall:.3f} s wall "
+          f"({result.t[-1] / wall:.0f}x real time), {st['n_states']} states, "
+          f"{st['nfev']} residual calls")
+    print(f"wrote {len(names or result.names)} traces x {len(result.t)} samples to {out}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    import hydrasim
+    from hydrasim.assembly import assemble
+    circuit = hydrasim.load_circuit(args.circuit)
+    model = assemble(circuit)
+    n_alg = len(model.algebraic_idx)
+    print(f"{args.circuit}: OK - {len(circuit.components)} components, "
+          f"{len(model.nodes)} nodes, {model.n} states ({model.n - n_alg} differential, "
+          f"{n_alg} algebraic)")
+    return 0
+
+
+def cmd_types(args) -> int:
+    from hydrasim.components import REGISTRY
+    from hydrasim.errors import suggest
+    if args.type:
+        cls = REGISTRY.get(args.type)
+        if cls is None:
+            raise HydrasimError(f"unknown component type {args.type!r}"
+                                + (f"; {suggest(args.type, REGISTRY)}" if suggest(args.type, REGISTRY) else ""))
+        print(f"{cls.type_name}\n\n{(cls.__doc__ or '').strip()}\n")
+        print("parameters:")
+        for p in cls.params:
+            d = "required" if p.default is None else f"default {p.default}"
+            print(f"  {p.name:24s} [{p.unit or '-'}] {d}: {p.doc}")
+        return 0
+    for name in sorted(REGISTRY):
+        doc = (REGISTRY[name].__doc__ or "").strip().splitlines()[0]
+        print(f"  {name:22s} {doc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hydrasim import __version__
+    p = argparse.ArgumentParser(prog="hydrasim", description="Simulate hydraulic circuits "
+                                "declared in YAML (one DAE, solved with SUNDIALS IDA).")
+    p.add_argument("--version", action="version", version=f"hydrasim {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    s = sub.add_parser("simulate", help="run a circuit and write its traces to CSV")
+    s.add_argument("circuit", help="circuit YAML file")
+    s.add_argument("--t-end", type=float, default=None, help="simulated time [s] "
+                   "(default: the circuit's simulation.t_end)")
+    s.add_argument("--output-step", type=float, default=None, help="output interval [s]")
+    s.add_argument("-o", "--output", help="CSV file to write (default: CIRCUIT.csv here)")
+    s.add_argument("--traces", help="comma-separated trace names to write (default: all)")
+    s.set_defaults(func=cmd_simulate)
+    v = sub.add_parser("validate", help="load a circuit and check that it is well posed")
+    v.add_argument("circuit")
+    v.set_defaults(func=cmd_validate)
+    t = sub.add_parser("types", help="list component types, or describe one")
+    t.add_argument("type", nargs="?")
+    t.set_defaults(func=cmd_types)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return args.func(args)
+    except HydrasimError as exc:
+        print(f"hydrasim {args.command}: error\n{exc}", file=sys.stderr)
+        return 1
+    except KeyError as exc:
+        print(f"hydrasim {args.command}: error: {exc.args[0]}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # output piped into head and closed
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print(f"\nhydrasim {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,173 @@
+"""Double-acting hydraulic cylinder."""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from hydrasim.components.base import (HYDRAULIC, TRANSLATIONAL, Component, Output, Param, Port,
+                                      register)
+from hydrasim.numerics import end_stop_force, smooth_pos
+
+
+@njit(cache=True)
+def friction_force(v, b, f_c, f_s, v_s, v_eps):
+    """Viscous + Coulomb + Stribeck friction opposing v [N]::
+
+        F = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
+    """
+    f = b * v
+    if f_c > 0.0 or f_s > 0.0:
+        f += (f_c + (f_s - f_c) * math.exp(-(v / v_s) ** 2)) * math.tanh(v / v_eps)
+    return f
+
+
+@njit(cache=True)
+def cylinder_kernel(t, y, yp, res, w, P, I):
+    na = I[0]
+    nb = I[1]
+    m = I[2]
+    o = I[4]
+    a_a, a_b, stroke, vd_a, vd_b, m_p, b, f_c, f_s, v_s, v_eps = (
+        P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10])
+    k_leak, k_stop, c_stop, p_amb, a_face = P[11], P[12], P[13], P[14], P[15]
+    x = w[m]
+    v = w[m + 1]
+    p_a = w[na]
+    p_b = w[nb]
+    # chamber volumes, kept positive beyond the stops (stiff stops keep it tiny)
+    eps_x = 1e-6 * stroke
+    vol_a = vd_a + a_a * smooth_pos(x, eps_x)
+    vol_b = vd_b + a_b * smooth_pos(stroke - x, eps_x)
+    q_leak = k_leak * (p_a - p_b)
+    w[na + 1] += -a_a * v - q_leak
+    w[nb + 1] += a_b * v + q_leak
+    w[na + 2] += vol_a
+    w[nb + 2] += vol_b
+    f_hyd = p_a * a_a - p_b * a_b - p_amb * a_face
+    f_fric = friction_force(v, b, f_c, f_s, v_s, v_eps)
+    f_stop = end_stop_force(x, v, 0.0, stroke, k_stop, c_stop, eps_x)
+    w[m + 2] += f_hyd - f_fric + f_stop
+    w[m + 3] += m_p
+    w[o] = p_a
+    w[o + 1] = p_b
+    w[o + 2] = x
+    w[o + 3] = v
+    w[o + 4] = f_hyd
+    w[o + 5] = f_fric
+    w[o + 6] = f_stop
+
+
+@register
+class Cylinder(Component):
+    """Double-acting cylinder with compressible chambers, dead volumes, end
+    stops, viscous + Coulomb/Stribeck friction and internal leakage.
+
+    Ports: ``A`` (cap-side chamber), ``B`` (rod-side chamber), hydraulic;
+    ``rod`` (translational: position x = piston travel from fully retracted,
+    positive extending).
+    States: none of its own. The chamber pressures are the pressures of
+    the nodes at A and B (the chamber volume is that node's capacitance);
+    x and v are the states of the rod node.
+    Parameters: ``bore`` D and ``rod_diameter`` d [m] (or ``area_A``,
+    ``area_B`` [m^2]); ``stroke`` L [m]; ``dead_volume_A``, ``dead_volume_B``
+    [m^3] (> 0); ``piston_mass`` [kg] (0); ``viscous_friction`` b
+    [N s/m]; ``coulomb_friction`` F_c and ``static_friction`` F_s [N];
+    ``stribeck_velocity`` v_s [m/s] (0.02); ``friction_smoothing`` v_eps
+    [m/s] (1e-3); ``leakage`` [m^3/(s Pa)]; ``end_stop_stiffness`` [N/m]
+    (1e9), ``end_stop_damping`` [N s/m] (1e6); ``ambient_pressure`` [Pa abs]
+    on the rod's outer face (101325; 0 for a gauge-pressure model);
+    ``x_init`` [m]; ``p_A_init``, ``p_B_init`` [Pa].
+    Equations::
+
+        A_A = pi D^2/4,   A_B = pi (D^2 - d^2)/4
+        V_A = V_dA + A_A x,   V_B = V_dB + A_B (L - x)
+        Q into node A:  -A_A v - Q_L;   into node B: +A_B v + Q_L;   Q_L = k_L (p_A - p_B)
+        (node A then obeys  (V_A / beta_eff) dp_A/dt = sum Q_A, and likewise B)
+        F = p_A A_A - p_B A_B - p_amb pi d^2/4 - F_fric(v) + F_stop(x, v)
+        F_fric = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
+        F_stop = k_s (penetration) - c_s v (in contact)   at x < 0 and x > L
+
+    Outputs: ``p_cap``, ``p_rod`` [Pa], ``x`` [m], ``v`` [m/s],
+    ``force_hydraulic``, ``force_friction``, ``force_end_stop`` [N].
+    """
+    type_name = "cylinder"
+    ports = (Port("A", HYDRAULIC, "cap-side chamber"), Port("B", HYDRAULIC, "rod-side chamber"),
+             Port("rod", TRANSLATIONAL, "piston rod"))
+    params = (Param("bore", "m", float("nan"), "piston diameter", "positive"),
+              Param("rod_diameter", "m", float("nan"), "rod diameter", "nonnegative"),
+              Param("area_A", "m^2", float("nan"), "cap-side area (instead of bore)", "positive"),
+              Param("area_B", "m^2", float("nan"), "rod-side area (instead of rod)", "positive"),
+              Param("stroke", "m", None, "stroke", "positive"),
+              Param("dead_volume_A", "m^3", None, "dead volume cap side", "positive"),
+              Param("dead_volume_B", "m^3", None, "dead volume rod side", "positive"),
+              Param("piston_mass", "kg", 0.0, "piston and rod mass", "nonnegative"),
+              Param("viscous_friction", "N*s/m", 0.0, "viscous friction", "nonnegative"),
+              Param("coulomb_friction", "N", 0.0, "Coulomb friction", "nonnegative"),
+              Param("static_friction", "N", float("nan"), "breakaway friction (default Coulomb)",
+                    "nonnegative"),
+              Param("stribeck_velocity", "m/s", 0.02, "Stribeck velocity", "positive"),
+              Param("friction_smoothing", "m/s", 1e-3, "tanh width at zero speed", "positive"),
+              Param("leakage", "m^3/s/Pa", 0.0, "internal leakage A-B", "nonnegative"),
+              Param("end_stop_stiffness", "N/m", 1e9, "end-stop stiffness", "positive"),
+              Param("end_stop_damping", "N*s/m", 1e6, "end-stop damping", "nonnegative"),
+              Param("ambient_pressure", "Pa", 101325.0, "pressure on the rod face", "nonnegative"),
+              Param("x_init", "m", float("nan"), "initial piston position"),
+              Param("p_A_init", "Pa", float("nan"), "initial cap-side pressure"),
+              Param("p_B_init", "Pa", float("nan"), "initial rod-side pressure"))
+    outputs = (Output("p_cap", "Pa", "cap-side pressure"), Output("p_rod", "Pa", "rod-side pressure"),
+               Output("x", "m", "piston position"), Output("v", "m/s", "piston velocity"),
+               Output("force_hydraulic", "N"), Output("force_friction", "N"),
+               Output("force_end_stop", "N"))
+    kernel = cylinder_kernel
+    capacitive = ("A", "B")
+
+    def validate(self):
+        errs = []
+        geo = not math.isnan(self["bore"])
+        areas = not math.isnan(self["area_A"])
+        if geo == areas:
+            errs.append(("bore", "give either 'bore' and 'rod_diameter' or 'area_A' and 'area_B'"))
+        elif geo:
+            if math.isnan(self["rod_diameter"]):
+                errs.append(("rod_diameter", "missing 'rod_diameter' (with 'bore')"))
+            elif self["rod_diameter"] >= self["bore"]:
+                errs.append(("rod_diameter", f"rod diameter {self['rod_diameter']:g} m must be "
+                             f"smaller than the bore {self['bore']:g} m"))
+        elif math.isnan(self["area_B"]):
+            errs.append(("area_B", "missing 'area_B' (with 'area_A')"))
+        x0 = self["x_init"]
+        if not math.isnan(x0) and not 0.0 <= x0 <= self["stroke"]:
+            errs.append(("x_init", f"x_init {x0:g} m is outside the stroke 0..{self['stroke']:g} m"))
+        return errs
+
+    def areas(self) -> tuple[float, float, float]:
+        """(A_A, A_B, rod face area) [m^2]."""
+        if not math.isnan(self["bore"]):
+            a_a = math.pi * self["bore"] ** 2 / 4
+            a_face = math.pi * self["rod_diameter"] ** 2 / 4
+            return a_a, a_a - a_face, a_face
+        return self["area_A"], self["area_B"], self["area_A"] - self["area_B"]
+
+    def capacitive_ports(self):
+        return ("A", "B", "rod") if self["piston_mass"] > 0 else ("A", "B")
+
+    def node_initial(self):
+        out = {}
+        if not math.isnan(self["x_init"]):
+            out["rod"] = {"x": self["x_init"]}
+        if not math.isnan(self["p_A_init"]):
+            out["A"] = {"p": self["p_A_init"]}
+        if not math.isnan(self["p_B_init"]):
+            out["B"] = {"p": self["p_B_init"]}
+        return out
+
+    def pack(self, fluid):
+        a_a, a_b, a_face = self.areas()
+        f_c = self["coulomb_friction"]
+        f_s = f_c if math.isnan(self["static_friction"]) else self["static_friction"]
+        return [a_a, a_b, self["stroke"], self["dead_volume_A"], self["dead_volume_B"],
+                self["piston_mass"], self["viscous_friction"], f_c, f_s,
+                self["stribeck_velocity"], self["friction_smoothing"], self["leakage"],
+                self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
+                a_face]

@@ -1,0 +1,99 @@
+"""Volumes and hoses: the capacitance of hydraulic nodes."""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from hydrasim.components.base import HYDRAULIC, Component, Output, Param, Port, register
+
+
+@njit(cache=True)
+def volume_kernel(t, y, yp, res, w, P, I):
+    n = I[0]
+    w[n + 2] += P[0]
+    w[n + 3] += P[1]
+    w[I[2]] = w[n]
+
+
+@register
+class Volume(Component):
+    """Lumped volume giving its node a pressure state.
+
+    Ports: ``port`` (hydraulic; any number of connections join it).
+    Parameters: ``volume`` V [m^3]; ``wall_bulk_modulus`` [Pa] (inf: rigid);
+    ``p_init`` [Pa].
+    Equations (for the node)::
+
+        (V/beta_eff(p) + V/beta_wall) dp/dt = sum Q_in
+
+    Outputs: ``p`` [Pa].
+    """
+    type_name = "volume"
+    ports = (Port("port", HYDRAULIC),)
+    params = (Param("volume", "m^3", None, "volume", "positive"),
+              Param("wall_bulk_modulus", "Pa", float("inf"), "wall stiffness", "positive"),
+              Param("p_init", "Pa", float("nan"), "initial pressure"))
+    outputs = (Output("p", "Pa", "pressure"),)
+    capacitive = ("port",)
+    kernel = volume_kernel
+
+    def node_initial(self):
+        return {} if math.isnan(self["p_init"]) else {"port": {"p": self["p_init"]}}
+
+    def pack(self, fluid):
+        return [self["volume"], self["volume"] / self["wall_bulk_modulus"]]
+
+
+@njit(cache=True)
+def hose_kernel(t, y, yp, res, w, P, I):
+    a = I[0]
+    b = I[1]
+    o = I[3]
+    half_v, half_c, r_lam = P[0], P[1], P[2]
+    w[a + 2] += half_v
+    w[b + 2] += half_v
+    w[a + 3] += half_c
+    w[b + 3] += half_c
+    q = (w[a] - w[b]) / r_lam
+    w[a + 1] -= q
+    w[b + 1] += q
+    w[o] = q
+
+
+@register
+class Hose(Component):
+    """Hose or pipe: compliant volume split between its ends with a laminar
+    resistance between them.
+
+    Ports: ``A``, ``B`` (hydraulic).
+    Parameters: ``length`` L [m], ``diameter`` d [m] (inner),
+    ``wall_bulk_modulus`` [Pa] (hose expansion, default 1 GPa... set inf for
+    steel pipe), ``p_init`` [Pa].
+    Equations::
+
+        V = pi d^2/4 L,   half at each end: C_end = V/2 (1/beta_eff + 1/beta_wall)
+        Q_AB = (p_A - p_B) / R,   R = 128 mu L / (pi d^4),   mu = rho nu
+
+    Outputs: ``q`` [m^3/s] (A to B).
+    """
+    type_name = "hose"
+    ports = (Port("A", HYDRAULIC), Port("B", HYDRAULIC))
+    params = (Param("length", "m", None, "length", "positive"),
+              Param("diameter", "m", None, "inner diameter", "positive"),
+              Param("wall_bulk_modulus", "Pa", 1e9, "hose wall stiffness", "positive"),
+              Param("p_init", "Pa", float("nan"), "initial pressure"))
+    outputs = (Output("q", "m^3/s", "flow A->B"),)
+    capacitive = ("A", "B")
+    kernel = hose_kernel
+
+    def node_initial(self):
+        if math.isnan(self["p_init"]):
+            return {}
+        return {"A": {"p": self["p_init"]}, "B": {"p": self["p_init"]}}
+
+    def pack(self, fluid):
+        vol = math.pi * self["diameter"] ** 2 / 4 * self["length"]
+        mu = fluid.density * fluid.viscosity
+        r = 128 * mu * self["length"] / (math.pi * self["diameter"] ** 4)
+        return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r]

@@ -1,0 +1,88 @@
+"""Simulation results: named traces in SI with units, CSV export with a
+provenance header."""
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import io
+import os
+import tempfile
+
+import numpy as np
+
+from hydrasim.errors import suggest
+
+
+class Result:
+    """Named traces on a common time base.
+
+    ``result["cyl.p_cap"]`` is an array [Pa]; ``result.unit("cyl.p_cap")``
+    gives ``"Pa"``; ``result.names`` lists every trace; ``result.t`` is time [s].
+    """
+
+    def __init__(self, t, traces: dict[str, np.ndarray], units: dict[str, str],
+                 stats: dict | None = None, provenance: dict | None = None):
+        self.t = np.asarray(t)
+        self._traces = traces
+        self._units = units
+        self.stats = stats or {}
+        self.provenance = provenance or {}
+
+    @property
+    def names(self) -> list[str]:
+        return list(self._traces)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._traces
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in ("t", "time"):
+            return self.t
+        try:
+            return self._traces[name]
+        except KeyError:
+            hint = suggest(name, self._traces, n=5)
+            raise KeyError(f"no trace {name!r}" + (f"; {hint}" if hint else "")) from None
+
+    def unit(self, name: str) -> str:
+        return self._units[name]
+
+    def at(self, name: str, t: float) -> float:
+        """Linear interpolation of a trace at time t."""
+        return float(np.interp(t, self.t, self[name]))
+
+    def to_csv(self, path: str, names: list[str] | None = None) -> None:
+        """Write ``time [s],name [unit],...`` with a commented provenance
+        header; written to a temporary file and renamed (atomic)."""
+        names = names or self.names
+        buf = io.StringIO()
+        for k, v in self.provenance.items():
+            buf.write(f"# {k}: {v}\n")
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["time [s]"] + [f"{n} [{self._units[n]}]" for n in names])
+        data = np.column_stack([self.t] + [self._traces[n] for n in names])
+        for row in data:
+            w.writerow([f"{v:.9g}" for v in row])
+        atomic_write(path, buf.getvalue())
+
+    def __repr__(self) -> str:
+        return (f"<Result {len(self.t)} samples, t = {self.t[0]:g}..{self.t[-1]:g} s, "
+                f"{len(self._traces)} traces>")
+
+
+def atomic_write(path: str, text: str) -> None:
+    """Write text to path via a temporary file in the same folder + rename."""
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    fd, tmp = tempfile.mkstemp(prefix=".hydrasim-", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def now_iso() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()

@@ -1,0 +1,194 @@
+"""Solve an assembled circuit with SUNDIALS IDA (scikit-sundae).
+
+- consistent initial values: IDA's ``calc_initcond='yp0'`` corrects the
+  algebraic states and the derivatives of the differential ones;
+- per-state absolute tolerances ``atol = rtol * scale`` (pressures ~1e6 Pa
+  beside spool positions ~1e-3 m);
+- discontinuities of the inputs (steps, ramp corners) split the run into
+  segments; inside a segment the inputs are evaluated at ``min(t, t_end of
+  the segment)`` so that IDA never steps across a jump, and the solver is
+  restarted at each one;
+- failures raise :class:`~hydrasim.errors.SolverError` naming the time,
+  the states that moved most against their tolerance in the last interval,
+  and carrying the result up to the failure.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import time as _time
+
+import numpy as np
+from sksundae.ida import IDA
+
+import hydrasim
+from hydrasim.assembly import Model, assemble
+from hydrasim.circuit import Circuit
+from hydrasim.errors import SolverError
+from hydrasim.result import Result, now_iso
+
+
+class _Residual:
+    """IDA callback: the compiled residual with the input clock held at the
+    end of the current segment."""
+
+    def __init__(self, model: Model):
+        from hydrasim.assembly import dispatch
+        self.f = dispatch.residual
+        self.w = np.zeros(model.nw)
+        self.arrays = model.arrays
+        self.t_hold = math.inf
+        self.calls = 0
+
+    def __call__(self, t, y, yp, res):
+        self.f(t if t < self.t_hold else self.t_hold, y, yp, res, self.w, *self.arrays)
+
+
+class _Jacobian:
+    """IDA Jacobian callback: grouped finite differences in compiled code
+    (one Python call per Jacobian instead of one per column)."""
+
+    def __init__(self, model: Model, fn: _Residual):
+        from hydrasim.assembly import dispatch
+        from hydrasim.assembly.model import column_groups
+        self.f = dispatch.dq_jacobian
+        self.fn = fn
+        pat = model.pattern
+        groups = column_groups(pat)
+        self.gptr = np.cumsum([0] + [len(g) for g in groups]).astype(np.int64)
+        self.gcols = np.array([j for g in groups for j in g], np.int64)
+        rows = [np.flatnonzero(pat[:, j]) for j in range(pat.shape[1])]
+        self.rptr = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
+        self.ridx = np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, np.int64)
+        self.scale = model.atol_scale.copy()
+        self.n_groups = len(groups)
+
+    def __call__(self, t, y, yp, res, cj, JJ):
+        fn = self.fn
+        self.f(t if t < fn.t_hold else fn.t_hold, y, yp, res, cj, JJ, fn.w, self.scale,
+               self.gptr, self.gcols, self.rptr, self.ridx, *fn.arrays)
+
+
+def warm_up(model: Model) -> float:
+    """Load the compiled residual, Jacobian and observer (compiling them the
+    first time after an install); returns the seconds it took."""
+    t0 = _time.perf_counter()
+    fn = _Residual(model)
+    y = model.y0.copy()
+    yp = np.zeros(model.n)
+    res = np.zeros(model.n)
+    fn(0.0, y, yp, res)
+    _Jacobian(model, fn)(0.0, y, yp, res, 1.0, np.zeros((model.n, model.n)))
+    model.observe(np.zeros(1), y[None, :], yp[None, :])
+    return _time.perf_counter() - t0
+
+
+def simulate(circuit: Circuit | Model, t_end: float | None = None,
+             output_step: float | None = None, rtol: float | None = None,
+             max_step: float | None = None, progress=None) -> Result:
+    """Simulate a circuit (or an assembled model) from t = 0 to ``t_end``.
+
+    Defaults come from the circuit's ``simulation:`` settings. ``progress``,
+    if given, is called as ``progress(t, t_end)`` after every segment chunk.
+    """
+    model = circuit if isinstance(circuit, Model) else assemble(circuit)
+    circ = model.circuit
+    st = circ.settings
+    t_end = float(st.t_end if t_end is None else t_end)
+    dt = float(st.output_step if output_step is None else output_step)
+    rtol = float(st.rtol if rtol is None else rtol)
+    max_step = float(st.max_step if max_step is None else max_step)
+    if not (t_end > 0 and dt > 0):
+        raise SolverError(f"t_end ({t_end:g} s) and output_step ({dt:g} s) must be positive",
+                          0.0, [])
+    n_out = int(round(t_end / dt))
+    grid = np.linspace(0.0, n_out * dt, n_out + 1)
+    if grid[-1] < t_end - 1e-12 * t_end:
+        grid = np.append(grid, t_end)
+    cuts = [b for b in model.breakpoints if 0.0 < b < t_end]
+    edges = [0.0] + cuts + [t_end]
+
+    fn = _Residual(model)
+    atol = rtol * model.atol_scale
+    opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0", max_num_steps=st.max_num_steps,
+                linsolver="dense", jacfn=_Jacobian(model, fn))
+    if len(model.algebraic_idx):
+        opts["algebraic_idx"] = model.algebraic_idx
+    if max_step > 0:
+        opts["max_step"] = max_step
+
+    ts, ys, yps = [], [], []
+    y = model.y0.copy()
+    yp = np.zeros_like(y)
+    nfev = njev = 0
+    wall0 = _time.perf_counter()
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+        if b - a <= 0:
+            continue
+        inner = grid[(grid > a + 1e-12 * max(1, a)) & (grid < b - 1e-12 * max(1, b))]
+        tspan = np.concatenate(([a], inner, [b]))
+        fn.t_hold = np.nextafter(b, -math.inf)
+        solver = IDA(fn, calc_init_dt=min(1e-6, 0.01 * (b - a)), **opts)
+        sol = solver.solve(tspan, y, yp)
+        nfev += sol.nfev
+        njev += sol.njev
+        start = 0 if k == 0 else 1
+        if len(sol.t) > start:
+            ts.append(sol.t[start:])
+            ys.append(sol.y[start:])
+            yps.append(sol.yp[start:])
+        if not sol.success:
+            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts else None
+            t_fail = float(sol.t[-1]) if len(sol.t) else a
+            names = _suspects(model, sol, atol, rtol)
+            raise SolverError(
+                f"IDA failed at t = {t_fail:.6g} s: {sol.message.strip()} "
+                f"(status {sol.status}). States moving most against their tolerance: "
+                f"{', '.join(names)}. Results up to the failure are kept (error.partial).",
+                t_fail, names, partial)
+        y = sol.y[-1].copy()
+        yp = sol.yp[-1].copy()
+        if progress is not None:
+            progress(b, t_end)
+    wall = _time.perf_counter() - wall0
+    stats = {"nfev": nfev, "njev": njev, "wall_time": wall, "segments": len(edges) - 1,
+             "n_states": model.n, "rtol": rtol}
+    return _result(model, ts, ys, yps, stats, st, t_end)
+
+
+def _suspects(model: Model, sol, atol, rtol, n: int = 4) -> list[str]:
+    """States with the largest weighted derivative at the last good point,
+    or non-finite ones."""
+    if len(sol.t) == 0:
+        return model.state_names[:n]
+    y = sol.y[-1]
+    yp = sol.yp[-1]
+    bad = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(y) | ~np.isfinite(yp))]
+    if bad:
+        return bad[:n]
+    dtau = max(float(sol.t[-1] - (sol.t[-2] if len(sol.t) > 1 else 0.0)), 1e-9)
+    wt = rtol * np.abs(y) + atol
+    score = np.abs(yp) * dtau / wt
+    order = np.argsort(score)[::-1][:n]
+    return [f"{model.state_names[i]} (= {y[i]:.4g} {model.state_units[i]})" for i in order]
+
+
+def _result(model: Model, ts, ys, yps, stats, st, t_end) -> Result:
+    t = np.concatenate(ts)
+    y = np.vstack(ys)
+    yp = np.vstack(yps)
+    w = model.observe(t, y, yp)
+    traces: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    for name, (j, unit) in model.outputs.items():
+        traces[name] = w[:, j].copy()
+        units[name] = unit
+    for j, name in enumerate(model.state_names):
+        key = name if name not in traces else f"state:{name}"
+        traces[key] = y[:, j].copy()
+        units[key] = model.state_units[j]
+    circ = model.circuit
+    prov = {"hydrasim": hydrasim.__version__, "date": now_iso(), "circuit": circ.source or circ.name}
+    if circ.source_lines:
+        prov["circuit_sha256"] = hashlib.sha256("".join(circ.source_lines).encode()).hexdigest()
+    return Result(t, traces, units, stats, prov)

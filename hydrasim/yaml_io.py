@@ -1,0 +1,293 @@
+"""YAML circuit files -> :class:`~hydrasim.circuit.Circuit`.
+
+Every mapping and list keeps the line and column of its keys and items, so
+each fault is reported with ``file:line:column``, the offending line and a
+caret, and a close-match suggestion for unknown types, ports and keys. All
+faults of a file are collected and raised together.
+
+Format (see docs/yaml-reference.md)::
+
+    name: servo position loop
+    fluid: {bulk_modulus: 1.4 GPa}
+    simulation: {t_end: 2 s, output_step: 1 ms}
+    components:
+      pump: {type: fixed_pump, displacement: 10 cm^3/rev, speed: 1500 rpm}
+      ...
+    connections:
+      - [tank.port, pump.inlet]
+      - {node: supply, ports: [pump.outlet, relief.P, valve.P]}
+      - [pid.out, valve.cmd]
+    initial:
+      cyl.rod: {x: 0.1 m}
+"""
+from __future__ import annotations
+
+import os
+
+import yaml
+
+from hydrasim.circuit import Circuit, Settings
+from hydrasim.components import REGISTRY
+from hydrasim.errors import Collector, Diagnostic, HydrasimError, Location, suggest
+from hydrasim.fluid import Fluid
+from hydrasim.units import UnitError, describe, to_si
+
+TOP_KEYS = ("name", "description", "fluid", "simulation", "components", "connections",
+            "initial", "channels")
+MAX_BYTES = 20 * 1024 * 1024
+
+
+class LDict(dict):
+    """dict that remembers where its keys and values stood."""
+    line: int = 0
+    column: int = 0
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.key_pos: dict = {}
+        self.value_pos: dict = {}
+
+
+class LList(list):
+    """list that remembers where its items stood."""
+    line: int = 0
+    column: int = 0
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.item_pos: list = []
+
+
+class _Loader(yaml.SafeLoader):
+    def __init__(self, stream):
+        super().__init__(stream)
+        self.duplicates: list[tuple[str, int, int]] = []
+
+
+def _mapping(loader: _Loader, node):
+    loader.flatten_mapping(node)
+    d = LDict()
+    d.line, d.column = node.start_mark.line + 1, node.start_mark.column + 1
+    for kn, vn in node.value:
+        k = loader.construct_object(kn, deep=True)
+        try:
+            hash(k)
+        except TypeError:
+            k = str(k)
+        if k in d:
+            loader.duplicates.append((str(k), kn.start_mark.line + 1, kn.start_mark.column + 1))
+        d[k] = loader.construct_object(vn, deep=True)
+        d.key_pos[k] = (kn.start_mark.line + 1, kn.start_mark.column + 1)
+        d.value_pos[k] = (vn.start_mark.line + 1, vn.start_mark.column + 1)
+    return d
+
+
+def _sequence(loader: _Loader, node):
+    lst = LList()
+    lst.line, lst.column = node.start_mark.line + 1, node.start_mark.column + 1
+    for it in node.value:
+        lst.append(loader.construct_object(it, deep=True))
+        lst.item_pos.append((it.start_mark.line + 1, it.start_mark.column + 1))
+    return lst
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequence)
+
+
+def load_circuit(path: str) -> Circuit:
+    """Read a circuit YAML file (raises HydrasimError listing every fault)."""
+    path = os.fspath(path)
+    try:
+        size = os.path.getsize(path)
+    except OSError as exc:
+        raise HydrasimError([Diagnostic(f"cannot read circuit file: {exc.strerror}",
+                                        Location(path))]) from None
+    if size > MAX_BYTES:
+        raise HydrasimError([Diagnostic(f"file is {size / 1e6:.0f} MB; a circuit file over "
+                                        f"{MAX_BYTES // 2**20} MiB is not plausible",
+                                        Location(path))])
+    with open(path, "rb") as f:
+        raw = f.read()
+    if b"\x00" in raw:
+        raise HydrasimError([Diagnostic("this is a binary file, not a YAML circuit",
+                                        Location(path))])
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise HydrasimError([Diagnostic(f"not UTF-8 text (byte {exc.start})",
+                                        Location(path))]) from None
+    return loads_circuit(text, path)
+
+
+def loads_circuit(text: str, source: str | None = None) -> Circuit:
+    """Build a circuit from YAML text; ``source`` names it in messages."""
+    lines = text.splitlines()
+    errs = Collector(lines, source)
+    if not text.strip():
+        errs.add("the circuit file is empty", 1, None,
+                 "a circuit needs at least 'components:' and 'connections:'")
+        errs.raise_if_any("cannot load circuit")
+    loader = _Loader(text)
+    try:
+        doc = loader.get_single_data()
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        msg = f"YAML syntax error: {exc.problem or exc.context}"
+        if exc.context and exc.problem:
+            msg += f" ({exc.context})"
+        errs.add(msg, mark.line + 1 if mark else None, mark.column + 1 if mark else None)
+        errs.raise_if_any("cannot load circuit")
+    except yaml.YAMLError as exc:
+        errs.add(f"YAML error: {exc}")
+        errs.raise_if_any("cannot load circuit")
+    finally:
+        loader.dispose()
+    for key, line, col in loader.duplicates:
+        errs.add(f"duplicate key {key!r}: the later value would silently replace the earlier",
+                 line, col, "give every key once (component names must be unique)")
+    if not isinstance(doc, dict):
+        errs.add(f"the top level must be a mapping with keys {', '.join(TOP_KEYS)}; got "
+                 f"{type(doc).__name__}", 1, 1)
+        errs.raise_if_any("cannot load circuit")
+
+    for k in doc:
+        if k not in TOP_KEYS:
+            ln, col = doc.key_pos[k]
+            errs.add(f"unknown top-level key {k!r}", ln, col, suggest(k, TOP_KEYS))
+
+    fluid = _dataclass_from(Fluid, doc.get("fluid"), "fluid", errs, doc)
+    settings = _dataclass_from(Settings, doc.get("simulation"), "simulation", errs, doc)
+    if isinstance(settings.max_num_steps, float):
+        settings.max_num_steps = int(settings.max_num_steps)
+    circuit = Circuit(str(doc.get("name", os.path.basename(source or "circuit"))), fluid,
+                      settings, source, [ln + "\n" for ln in lines])
+
+    comps = doc.get("components")
+    if not isinstance(comps, dict) or not comps:
+        ln = doc.key_pos.get("components", (1, 1))
+        errs.add("'components' must be a mapping of component names to their type and "
+                 "parameters", *ln, "e.g.\n      components:\n        pump: {type: fixed_pump, "
+                 "displacement: 10 cm^3/rev, speed: 1500 rpm}")
+        comps = {}
+    for name, spec in comps.items():
+        _add_component(circuit, name, spec, comps, errs)
+
+    conns = doc.get("connections", [])
+    if not isinstance(conns, list):
+        errs.add("'connections' must be a list of port lists", *doc.key_pos.get("connections", (1, 1)))
+        conns = []
+    for k, item in enumerate(conns):
+        line, col = conns.item_pos[k] if isinstance(conns, LList) else (None, None)
+        node = None
+        if isinstance(item, dict):
+            node = item.get("node")
+            unknown = [x for x in item if x not in ("node", "ports")]
+            if unknown:
+                errs.add(f"unknown key {unknown[0]!r} in a connection", line, col,
+                         "a connection is [a.port, b.port] or {node: NAME, ports: [...]}")
+            item = item.get("ports")
+        if not isinstance(item, list) or len(item) < 2:
+            errs.add(f"a connection must list at least two ports, got {item!r}", line, col,
+                     "write e.g. [pump.outlet, valve.P]")
+            continue
+        try:
+            circuit.connect(*[str(r) for r in item], node=node, location=Location(source, line, col))
+        except ValueError as exc:
+            errs.add(str(exc), line, col)
+
+    init = doc.get("initial", {}) or {}
+    if not isinstance(init, dict):
+        errs.add("'initial' must map 'component.port' to {p: ..} or {x: .., v: ..}",
+                 *doc.key_pos.get("initial", (1, 1)))
+        init = {}
+    units = {"p": "Pa", "x": "any", "v": "any"}
+    for ref, vals in init.items():
+        line, col = init.key_pos.get(ref, (None, None))
+        try:
+            cp = circuit.parse_ref(str(ref))
+        except ValueError as exc:
+            errs.add(str(exc), line, col)
+            continue
+        if not isinstance(vals, dict):
+            errs.add(f"initial values of {ref} must be a mapping like {{p: 10 MPa}}", line, col)
+            continue
+        out = {}
+        for var, v in vals.items():
+            if var not in units:
+                errs.add(f"unknown initial variable {var!r} for {ref}", line, col,
+                         "use p (hydraulic), x and v (mechanical)")
+                continue
+            try:
+                out[var] = to_si(v, units[var])
+            except UnitError as exc:
+                errs.add(f"initial {var} of {ref}: {exc}", line, col)
+        circuit.initial[cp] = out
+    circuit.channels = doc.get("channels", {}) or {}
+    errs.raise_if_any(f"cannot load circuit {source or ''}".strip())
+    return circuit
+
+
+def _dataclass_from(cls, spec, section, errs, doc):
+    obj = cls()
+    if spec is None:
+        return obj
+    if not isinstance(spec, dict):
+        errs.add(f"'{section}' must be a mapping", *doc.key_pos.get(section, (1, 1)))
+        return obj
+    for k, v in spec.items():
+        line, col = spec.key_pos.get(k, (None, None))
+        if k not in cls.UNITS:
+            errs.add(f"unknown {section} setting {k!r}", line, col,
+                     suggest(k, cls.UNITS) or f"known: {', '.join(cls.UNITS)}")
+            continue
+        try:
+            setattr(obj, k, to_si(v, cls.UNITS[k]))
+        except UnitError as exc:
+            errs.add(f"{section}.{k}: {exc}", line, col)
+    return obj
+
+
+def _add_component(circuit: Circuit, name, spec, comps: LDict, errs: Collector) -> None:
+    line, col = comps.key_pos.get(name, (None, None))
+    if not isinstance(spec, dict):
+        errs.add(f"component {name!r} must be a mapping with a 'type' and its parameters",
+                 line, col)
+        return
+    if "." in str(name):
+        errs.add(f"component name {name!r} must not contain '.' (it separates component and "
+                 "port)", line, col)
+        return
+    typ = spec.get("type")
+    if typ is None:
+        errs.add(f"component {name!r} has no 'type'", line, col,
+                 f"known types: {', '.join(sorted(REGISTRY))}")
+        return
+    if typ not in REGISTRY:
+        tl, tc = spec.value_pos.get("type", (line, col))
+        errs.add(f"unknown component type {typ!r} for {name!r}", tl, tc,
+                 suggest(typ, REGISTRY) or f"known types: {', '.join(sorted(REGISTRY))}")
+        return
+    cls = REGISTRY[typ]
+    values = {k: v for k, v in spec.items() if k != "type"}
+    comp = cls.__new__(cls)
+    comp.name = str(name)
+    comp.values = {}
+    comp.raw = dict(values)
+    faults = comp.set_values(values)
+    for key, msg in faults:
+        kl, kc = spec.key_pos.get(key, (line, col))
+        hint = None
+        if msg.startswith("unknown parameter"):
+            hint = suggest(key, [p.name for p in cls.params]) or \
+                f"parameters of {typ}: {', '.join(p.name for p in cls.params)}"
+        elif msg.startswith("missing required"):
+            p = cls.param(key)
+            hint = f"add e.g. '{key}: <{describe(p.unit)}>' to {name!r}"
+        errs.add(f"{typ} {name!r}: {msg}", kl, kc, hint)
+    if not faults:
+        circuit.add(comp, Location(circuit.source, line, col))
+    else:
+        # keep a placeholder so connections to it do not add follow-on errors
+        circuit.graph.add_node(comp.name, component=comp)
+        circuit.locations[comp.name] = Location(circuit.source, line, col)

@@ -1,0 +1,118 @@
+"""Pump flow, pressure build-up and compliance against closed-form solutions."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hydrasim.fluid import Fluid
+from tests.conftest import run
+
+BETA = 1.0e9
+V = 1e-3
+
+
+def test_pressure_build_up_dp_dt_equals_beta_q_over_v():
+    r = run(f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.02 s, output_step: 1 ms}}
+        components:
+          src: {{type: flow_source, flow: 0.5 L/s}}
+          vol: {{type: volume, volume: 1 L}}
+        connections:
+          - [src.port, vol.port]
+    """)
+    expected = 101325 + BETA * 5e-4 / V * r.t
+    np.testing.assert_allclose(r["vol.p"], expected, rtol=1e-8)
+
+
+def test_fixed_pump_into_closed_volume_with_leakage_is_exponential():
+    """dp/dt = beta/V (D n - k p_gauge): p -> D n / k with time constant V/(beta k)."""
+    d, n, k = 10e-6 / (2 * math.pi), 1500 * 2 * math.pi / 60, 1e-11
+    r = run(f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.3 s, output_step: 1 ms, rtol: 1e-8}}
+        components:
+          tank: {{type: tank}}
+          pump: {{type: fixed_pump, displacement: 10 cm^3/rev, speed: 1500 rpm, leakage: {k}}}
+          vol: {{type: volume, volume: 1 L}}
+        connections:
+          - [tank.port, pump.inlet]
+          - [pump.outlet, vol.port]
+    """)
+    p_ss = d * n / k
+    tau = V / (BETA * k)
+    expected = 101325 + p_ss * (1 - np.exp(-r.t / tau))
+    np.testing.assert_allclose(r["vol.p"], expected, rtol=2e-6)
+    # the pump's own flow output obeys Q = D n - k dp
+    np.testing.assert_allclose(r["pump.q"], d * n - k * (r["vol.p"] - 101325), rtol=1e-6)
+    # what left the tank is what the pump delivered
+    drawn = 0.1 - r["tank.volume"][-1]
+    assert drawn == pytest.approx(np.trapezoid(r["pump.q"], r.t), rel=1e-5)
+
+
+def test_entrained_air_bulk_modulus_matches_independent_ode():
+    fl = Fluid(bulk_modulus=1.5e9, air_fraction=0.01)
+    q = 2e-5
+    r = run("""
+        fluid: {bulk_modulus: 1.5 GPa, air_fraction: 0.01}
+        simulation: {t_end: 0.5 s, output_step: 1 ms, rtol: 1e-8}
+        components:
+          src: {type: flow_source, flow: 2e-5}
+          vol: {type: volume, volume: 1 L}
+        connections:
+          - [src.port, vol.port]
+    """)
+
+    def comp(p):   # independent evaluation of the documented law
+        a0, n, patm = 0.01, 1.4, 101325.0
+        x = a0 / (1 - a0) * (patm / p) ** (1 / n)
+        return (1 / (1 + x)) / 1.5e9 + (x / (1 + x)) / (n * p)
+
+    sol = solve_ivp(lambda t, p: [q / (V * comp(p[0]))], (0, 0.5), [101325.0],
+                    t_eval=r.t, rtol=1e-10, atol=1e-3)
+    np.testing.assert_allclose(r["vol.p"], sol.y[0], rtol=1e-5)
+    # the effective modulus is much lower at low pressure than at high pressure
+    assert fl.effective_bulk_modulus(2e5) < 0.1 * fl.effective_bulk_modulus(20e6)
+
+
+def test_hose_wall_compliance_in_series():
+    """C = V (1/beta_oil + 1/beta_wall): build-up slows accordingly."""
+    r = run("""
+        fluid: {bulk_modulus: 1 GPa}
+        simulation: {t_end: 0.01 s, output_step: 1 ms}
+        components:
+          src: {type: flow_source, flow: 1e-5}
+          hose: {type: hose, length: 2 m, diameter: 20 mm, wall_bulk_modulus: 0.5 GPa}
+          plug: {type: plug}
+        connections:
+          - [src.port, hose.A]
+          - [hose.B, plug.port]
+    """)
+    vol = math.pi * 0.02 ** 2 / 4 * 2.0
+    c = vol * (1 / 1e9 + 1 / 0.5e9)
+    slope = np.polyfit(r.t[2:], r["hose.A.p"][2:], 1)[0]
+    assert slope == pytest.approx(1e-5 / c, rel=1e-4)
+
+
+def test_pressure_source_and_tank_flow_accounting():
+    """A pressure source pushes flow through an orifice into a tank: the flow
+    the tank receives equals the orifice law."""
+    r = run("""
+        simulation: {t_end: 0.2 s, output_step: 1 ms}
+        components:
+          ps: {type: pressure_source, pressure: 10.1 MPa}
+          ori: {type: orifice, area: 1 mm^2, discharge_coefficient: 0.6}
+          vol: {type: volume, volume: 0.1 L}
+          ori2: {type: orifice, area: 1 mm^2, discharge_coefficient: 0.6}
+          tank: {type: tank, pressure: 0.1 MPa}
+        connections:
+          - [ps.port, ori.A]
+          - [ori.B, vol.port, ori2.A]
+          - [ori2.B, tank.port]
+    """)
+    # symmetric orifices: the middle settles at the mean pressure
+    assert r["vol.p"][-1] == pytest.approx(5.1e6, rel=1e-5)
+    q = 0.6 * 1e-6 * math.sqrt(2 * 5e6 / 860)
+    assert r["tank.q_in"][-1] == pytest.approx(q, rel=1e-4)
+    assert r["ps.q_in"][-1] == pytest.approx(-q, rel=1e-4)

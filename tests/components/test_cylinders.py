@@ -1,0 +1,113 @@
+"""Cylinder: steady speed, oil-column natural frequency, end stops, friction."""
+import math
+
+import numpy as np
+import pytest
+
+from tests.conftest import run
+
+BETA = 1.2e9
+
+
+def test_steady_speed_is_net_flow_over_area():
+    q, bore, rod = 20e-3 / 60, 0.05, 0.03
+    r = run(f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 1.5 s, output_step: 1 ms, rtol: 1e-9}}
+        components:
+          tank: {{type: tank}}
+          src: {{type: flow_source, flow: 20 L/min}}
+          cyl: {{type: cylinder, bore: {bore}, rod_diameter: {rod}, stroke: 1 m,
+                dead_volume_A: 0.05 L, dead_volume_B: 0.05 L, x_init: 0.1 m,
+                leakage: 1e-12}}
+          load: {{type: mass, mass: 50 kg, viscous_friction: 2000}}
+          out: {{type: orifice, area: 50 mm^2}}
+        connections:
+          - [src.port, cyl.A]
+          - [cyl.B, out.A]
+          - [out.B, tank.port]
+          - [cyl.rod, load.port]
+    """)
+    a_a = math.pi * bore ** 2 / 4
+    dp = r["cyl.p_cap"][-1] - r["cyl.p_rod"][-1]
+    q_net = q - 1e-12 * dp
+    assert r["cyl.v"][-1] == pytest.approx(q_net / a_a, rel=1e-6)
+    # rod-side outflow = A_B v + leakage
+    a_b = a_a - math.pi * rod ** 2 / 4
+    assert r["out.q"][-1] == pytest.approx(a_b * r["cyl.v"][-1] + 1e-12 * dp, rel=1e-6)
+
+
+def locked_cylinder(m, area, v_dead, x0, stroke, v0):
+    return f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.2 s, output_step: 0.05 ms, rtol: 1e-8}}
+        components:
+          cyl: {{type: cylinder, area_A: {area}, area_B: {area}, stroke: {stroke},
+                dead_volume_A: {v_dead}, dead_volume_B: {v_dead}, x_init: {x0},
+                ambient_pressure: 0, p_A_init: 5 MPa, p_B_init: 5 MPa}}
+          load: {{type: mass, mass: {m}, v_init: {v0}}}
+          pa: {{type: plug}}
+          pb: {{type: plug}}
+        connections:
+          - [cyl.A, pa.port]
+          - [cyl.B, pb.port]
+          - [cyl.rod, load.port]
+    """
+
+
+@pytest.mark.parametrize("x0", [0.2, 0.5])
+def test_oil_column_natural_frequency(x0):
+    m, area, v_dead, stroke = 100.0, 1e-3, 2e-4, 1.0
+    r = run(locked_cylinder(m, area, v_dead, x0, stroke, 1e-3))
+    va, vb = v_dead + area * x0, v_dead + area * (stroke - x0)
+    f_expected = math.sqrt(BETA * area ** 2 * (1 / va + 1 / vb) / m) / (2 * math.pi)
+    v = r["cyl.v"]
+    up = np.flatnonzero((v[:-1] < 0) & (v[1:] >= 0))
+    # interpolate the crossing times
+    tc = r.t[up] - v[up] * (r.t[up + 1] - r.t[up]) / (v[up + 1] - v[up])
+    f = (len(tc) - 1) / (tc[-1] - tc[0])
+    assert f == pytest.approx(f_expected, rel=0.02)
+    assert f == pytest.approx(f_expected, rel=2e-3)    # the lumped model is exact up to amplitude
+
+
+def test_end_stop_holds_piston_at_full_stroke():
+    r = run("""
+        simulation: {t_end: 1.0 s, output_step: 1 ms}
+        components:
+          tank: {type: tank}
+          ps: {type: pressure_source, pressure: 5 MPa}
+          cyl: {type: cylinder, bore: 40 mm, rod_diameter: 20 mm, stroke: 0.2 m,
+                dead_volume_A: 0.02 L, dead_volume_B: 0.02 L, x_init: 0.1 m}
+          load: {type: mass, mass: 20 kg, viscous_friction: 5000}
+        connections:
+          - [ps.port, cyl.A]
+          - [cyl.B, tank.port]
+          - [cyl.rod, load.port]
+    """)
+    f_hyd = r["cyl.force_hydraulic"][-1]
+    assert r["cyl.x"][-1] == pytest.approx(0.2 + f_hyd / 1e9, abs=1e-7)
+    assert abs(r["cyl.v"][-1]) < 1e-6
+    assert r["cyl.force_end_stop"][-1] == pytest.approx(-f_hyd, rel=1e-5)
+
+
+def test_coulomb_friction_holds_below_breakaway():
+    """A 1 kN push against 1.5 kN Coulomb friction barely creeps (tanh smoothing)."""
+    r = run("""
+        simulation: {t_end: 0.5 s, output_step: 1 ms}
+        components:
+          tank: {type: tank}
+          cyl: {type: cylinder, bore: 50 mm, rod_diameter: 30 mm, stroke: 1 m,
+                dead_volume_A: 0.05 L, dead_volume_B: 0.05 L, x_init: 0.5 m,
+                coulomb_friction: 1500, friction_smoothing: 1e-4}
+          pa: {type: tank}
+          f: {type: force_source, force: 1000}
+          load: {type: mass, mass: 10 kg}
+        connections:
+          - [cyl.A, pa.port]
+          - [cyl.B, tank.port]
+          - [cyl.rod, load.port, f.port]
+    """)
+    # both chambers at atmosphere: their net force p_atm (A_A - A_B) cancels the
+    # ambient pressure on the rod face, so F_c tanh(v/eps) = 1000 N
+    v_exp = 1e-4 * math.atanh(1000 / 1500)
+    assert r["cyl.v"][-1] == pytest.approx(v_exp, rel=1e-4)

@@ -1,0 +1,205 @@
+"""Orifice, relief, check, servo and open-centre valves against hand results."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from tests.conftest import run
+
+RHO = 860.0
+
+
+def test_orifice_steady_pressure_matches_turbulent_law():
+    q, cd, a = 1e-4, 0.65, 2e-6
+    r = run(f"""
+        simulation: {{t_end: 0.2 s, output_step: 1 ms}}
+        components:
+          src: {{type: flow_source, flow: {q}}}
+          vol: {{type: volume, volume: 0.1 L}}
+          ori: {{type: orifice, area: {a}, discharge_coefficient: {cd}, transition_pressure: 100}}
+          tank: {{type: tank}}
+        connections:
+          - [src.port, vol.port, ori.A]
+          - [ori.B, tank.port]
+    """)
+    dp = RHO / 2 * (q / (cd * a)) ** 2
+    assert r["ori.dp"][-1] == pytest.approx(dp, rel=1e-6)
+    assert r["ori.q"][-1] == pytest.approx(q, rel=1e-6)
+
+
+def test_orifice_area_from_signal():
+    r = run("""
+        simulation: {t_end: 0.4 s, output_step: 1 ms}
+        components:
+          src: {type: flow_source, flow: 1e-4}
+          vol: {type: volume, volume: 0.1 L}
+          ori: {type: orifice, transition_pressure: 100}
+          area: {type: step, initial: 2 mm^2, final: 1 mm^2, time: 0.2 s}
+          tank: {type: tank}
+        connections:
+          - [src.port, vol.port, ori.A]
+          - [ori.B, tank.port]
+          - [area.out, ori.area]
+    """)
+    i1, i2 = np.searchsorted(r.t, 0.19), -1
+    assert r["ori.dp"][i2] / r["ori.dp"][i1] == pytest.approx(4.0, rel=1e-5)
+
+
+def relief_circuit(q_pump, extra=""):
+    return f"""
+        simulation: {{t_end: 0.5 s, output_step: 1 ms}}
+        components:
+          tank: {{type: tank}}
+          src: {{type: flow_source, flow: {q_pump}}}
+          vol: {{type: volume, volume: 1 L}}
+          rv: {{type: relief_valve, cracking_pressure: 20 MPa, flow_gradient: 1e-8,
+                max_flow: 0.01, {extra}}}
+        connections:
+          - [src.port, vol.port, rv.P]
+          - [rv.T, tank.port]
+    """
+
+
+@pytest.mark.parametrize("extra", ["time_constant: 0", "time_constant: 5 ms"])
+def test_blocked_pump_settles_at_relief_pressure_of_its_slope(extra):
+    """All flow over the relief: Q = k_cs (dp - p_c) sqrt(dp / p_ref), solved by brentq."""
+    q = 5e-4
+    r = run(relief_circuit(q, extra))
+    dp = brentq(lambda dp: 1e-8 * (dp - 20e6) * math.sqrt(dp / 7e6) - q, 20e6, 30e6, xtol=1e-6)
+    assert r["vol.p"][-1] - 101325 == pytest.approx(dp, rel=1e-7)
+    assert r["rv.q"][-1] == pytest.approx(q, rel=1e-6)
+    assert r["vol.p"].max() < 21.5e6
+
+
+def test_check_valve_blocks_reverse_and_opens_forward():
+    r = run("""
+        simulation: {t_end: 0.2 s, output_step: 1 ms}
+        components:
+          hi: {type: pressure_source, pressure: 5 MPa}
+          cv_fwd: {type: check_valve, area: 10 mm^2, cracking_pressure: 0.1 MPa}
+          cv_rev: {type: check_valve, area: 10 mm^2, cracking_pressure: 0.1 MPa}
+          vol: {type: volume, volume: 0.1 L}
+          ori: {type: orifice, area: 1 mm^2}
+          tank: {type: tank}
+        connections:
+          - [hi.port, cv_fwd.A, cv_rev.B]
+          - [cv_fwd.B, cv_rev.A, vol.port, ori.A]
+          - [ori.B, tank.port]
+    """)
+    assert r["cv_fwd.q"][-1] > 5e-5
+    assert r["cv_fwd.q"][-1] == pytest.approx(r["ori.q"][-1], rel=1e-6)
+    assert abs(r["cv_rev.q"][-1]) < 1e-9
+    # with the reverse one closed the middle node drops only by the forward valve's drop
+    assert r["vol.p"][-1] > 4.5e6
+
+
+def test_servo_spool_matches_second_order_step_response():
+    wn, zeta, xmax = 2 * math.pi * 80, 0.5, 1e-3
+    r = run(f"""
+        simulation: {{t_end: 0.05 s, output_step: 0.1 ms, rtol: 1e-8}}
+        components:
+          ps: {{type: pressure_source, pressure: 10 MPa}}
+          tank: {{type: tank}}
+          valve: {{type: servo_valve, spool_stroke: {xmax}, natural_frequency: 80 Hz,
+                  damping: {zeta}, area_gradient: 5 mm}}
+          va: {{type: volume, volume: 0.1 L}}
+          vb: {{type: volume, volume: 0.1 L}}
+          cmd: {{type: step, initial: 0, final: 0.5, time: 0.005 s}}
+        connections:
+          - [ps.port, valve.P]
+          - [tank.port, valve.T]
+          - [valve.A, va.port]
+          - [valve.B, vb.port]
+          - [cmd.out, valve.cmd]
+    """)
+    t = r.t - 0.005
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    env = np.exp(-zeta * wn * np.clip(t, 0, None))
+    ref = 0.5 * xmax * (1 - env * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t)))
+    ref[t < 0] = 0.0
+    np.testing.assert_allclose(r["valve.spool"], ref, atol=1e-5 * xmax)
+
+
+def test_servo_valve_metering_flow_with_overlap():
+    """Spool held at 0.6 mm with 0.1 mm overlap: Q = Cd w (x - o) sqrt(2 dp / rho)."""
+    w, o, x = 10e-3, 0.1e-3, 0.6e-3
+    r = run(f"""
+        simulation: {{t_end: 0.2 s, output_step: 1 ms}}
+        components:
+          ps: {{type: pressure_source, pressure: 10.1 MPa}}
+          tank: {{type: tank, pressure: 0.1 MPa}}
+          valve: {{type: servo_valve, spool_stroke: 1 mm, natural_frequency: 200 Hz, damping: 1,
+                  area_gradient: {w}, overlap_PA: {o}, overlap_BT: {o}, overlap_PB: {o},
+                  overlap_AT: {o}, discharge_coefficient: 0.6}}
+          load: {{type: orifice, area: 2 mm^2, discharge_coefficient: 0.6}}
+          cmd: {{type: constant, value: 0.6}}
+          va: {{type: volume, volume: 0.1 L}}
+          vb: {{type: volume, volume: 0.1 L}}
+        connections:
+          - [ps.port, valve.P]
+          - [tank.port, valve.T]
+          - [valve.A, va.port, load.A]
+          - [valve.B, vb.port, load.B]
+          - [cmd.out, valve.cmd]
+    """)
+    a = w * (x - o)
+    # three equal-law orifices in series P-A, load, B-T: solve for the flow
+    k = [0.6 * a, 0.6 * 2e-6, 0.6 * a]
+    q = math.sqrt(10e6 / sum(RHO / 2 / kk ** 2 for kk in k))
+    assert r["valve.q_A"][-1] == pytest.approx(q, rel=1e-4)
+    assert r["valve.q_P"][-1] == pytest.approx(q, rel=1e-4)
+    assert r["valve.q_T"][-1] == pytest.approx(q, rel=1e-4)
+
+
+def open_centre(cmd, load_orifice=True):
+    return f"""
+        simulation: {{t_end: 0.5 s, output_step: 1 ms}}
+        components:
+          tank: {{type: tank, pressure: 0.1 MPa}}
+          src: {{type: flow_source, flow: 60 L/min}}
+          vol: {{type: volume, volume: 0.5 L}}
+          sec:
+            type: open_centre_valve
+            spool_stroke: 5 mm
+            time_constant: 20 ms
+            discharge_coefficient: 0.7
+            stroke: [0, 1 mm, 2 mm, 5 mm]
+            area_PA: [0, 0, 5 mm^2, 20 mm^2]
+            area_PB: [0, 0, 5 mm^2, 20 mm^2]
+            area_AT: [0, 0, 6 mm^2, 25 mm^2]
+            area_BT: [0, 0, 6 mm^2, 25 mm^2]
+            area_bypass: [30 mm^2, 25 mm^2, 10 mm^2, 0]
+          va: {{type: volume, volume: 0.1 L}}
+          vb: {{type: volume, volume: 0.1 L}}
+          load: {{type: orifice, area: 10 mm^2, discharge_coefficient: 0.7}}
+          cmd: {{type: constant, value: {cmd}}}
+        connections:
+          - [src.port, vol.port, sec.P, sec.CI]
+          - [sec.CO, sec.T, tank.port]
+          - [sec.A, va.port, load.A]
+          - [sec.B, vb.port, load.B]
+          - [cmd.out, sec.cmd]
+    """
+
+
+def test_open_centre_neutral_bypass_pressure():
+    r = run(open_centre(0.0))
+    q = 1e-3
+    dp = RHO / 2 * (q / (0.7 * 30e-6)) ** 2
+    assert r["vol.p"][-1] - 0.1e6 == pytest.approx(dp, rel=1e-4)
+    assert r["sec.q_bypass"][-1] == pytest.approx(q, rel=1e-6)
+
+
+def test_open_centre_full_stroke_sends_all_flow_through_load():
+    r = run(open_centre(1.0))
+    # bypass closed at 5 mm: the whole flow goes P->A->load->B->T
+    assert r["sec.q_A"][-1] == pytest.approx(1e-3, rel=1e-5)
+    assert abs(r["sec.q_bypass"][-1]) < 1e-9
+    assert r["sec.spool"][-1] == pytest.approx(5e-3, rel=1e-3)
+    # pressure = sum of three series drops
+    dp = sum(RHO / 2 * (1e-3 / (0.7 * a)) ** 2 for a in (20e-6, 10e-6, 25e-6))
+    assert r["vol.p"][-1] - 0.1e6 == pytest.approx(dp, rel=1e-4)
+    # negative command mirrors it
+    rn = run(open_centre(-1.0))
+    assert rn["sec.q_B"][-1] == pytest.approx(1e-3, rel=1e-5)

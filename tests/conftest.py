@@ -1,0 +1,30 @@
+"""Shared helpers: build circuits from YAML text, find shared data."""
+from __future__ import annotations
+
+import os
+import pathlib
+import textwrap
+
+import pytest
+
+import hydrasim
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SHARED = pathlib.Path(os.environ.get("HYDRASIM_SHARED", ROOT.parent / "shared"))
+
+
+def circuit(text: str, name: str = "test.yaml"):
+    """A circuit from an indented YAML snippet."""
+    return hydrasim.loads_circuit(textwrap.dedent(text), name)
+
+
+def run(text: str, **kw):
+    return hydrasim.simulate(circuit(text), **kw)
+
+
+def shared(path: str) -> pathlib.Path:
+    """Path under ../shared; skips the test when the data are absent."""
+    p = SHARED / path
+    if not p.exists():
+        pytest.skip(f"shared data {p} not present (the team's ../shared folder is needed)")
+    return p
