@@ -72,18 +72,20 @@ def table(xs, ys, x):
 def end_stop_force(x, v, x_min, x_max, k, c, eps):
     """Penalty force of two end stops at x_min and x_max [N].
 
-    Penetration ``d = smooth_pos(x_min - x)`` (lower) and
-    ``smooth_pos(x - x_max)`` (upper); ``F = k d + c d/eps_d * v`` pushes
-    back into the stroke; the damping is scaled by the penetration so it
-    vanishes smoothly inside the stroke (no sticky stops).
+    Penetration ``d_lo = smooth_pos(x_min - x)``, ``d_hi = smooth_pos(x - x_max)``;
+    ``F = k (d_lo - d_hi)`` pushes back into the stroke, and a damper ``c``
+    acts only while the body moves further into a stop (weighted by the
+    contact depth), so the stop absorbs the impact without holding the body
+    when the load pulls it away.
     """
     d_lo = smooth_pos(x_min - x, eps)
     d_hi = smooth_pos(x - x_max, eps)
     f = k * (d_lo - d_hi)
-    # damping acts only when in contact: weight by contact depth
-    w_lo = d_lo / (d_lo + eps)
-    w_hi = d_hi / (d_hi + eps)
-    f -= c * (w_lo + w_hi) * v
+    if d_lo > 0.0 or d_hi > 0.0:
+        ev = 1e-4
+        v_in_lo = smooth_pos(-v, ev)      # speed towards the lower stop
+        v_in_hi = smooth_pos(v, ev)       # speed towards the upper stop
+        f += c * (d_lo / (d_lo + eps) * v_in_lo - d_hi / (d_hi + eps) * v_in_hi)
     return f
 
 

@@ -51,18 +51,26 @@ class Result:
         """Linear interpolation of a trace at time t."""
         return float(np.interp(t, self.t, self[name]))
 
-    def to_csv(self, path: str, names: list[str] | None = None) -> None:
-        """Write ``time [s],name [unit],...`` with a commented provenance
-        header; written to a temporary file and renamed (atomic)."""
-        names = names or self.names
+    def to_csv(self, path: str, names=None, provenance: bool = True) -> None:
+        """Write ``time [s],name [unit],...`` (atomically: temporary file +
+        rename). ``names``: trace names, or a mapping {column: trace} to
+        write traces under other column names (a trace may appear twice).
+        A commented provenance header comes first unless ``provenance=False``
+        (for tools that read exactly one header line)."""
+        if names is None:
+            names = self.names
+        cols = dict(names) if isinstance(names, dict) else {n: n for n in names}
+        for trace in cols.values():
+            self[trace]                     # unknown names fail with a suggestion
         buf = io.StringIO()
-        for k, v in self.provenance.items():
-            buf.write(f"# {k}: {v}\n")
+        if provenance:
+            for k, v in self.provenance.items():
+                buf.write(f"# {k}: {v}\n")
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["time [s]"] + [f"{n} [{self._units[n]}]" for n in names])
-        data = np.column_stack([self.t] + [self._traces[n] for n in names])
+        w.writerow(["time [s]"] + [f"{c} [{self._units[n]}]" for c, n in cols.items()])
+        data = np.column_stack([self.t] + [self._traces[n] for n in cols.values()])
         for row in data:
-            w.writerow([f"{v:.9g}" for v in row])
+            w.writerow([f"{v:.10g}" for v in row])
         atomic_write(path, buf.getvalue())
 
     def __repr__(self) -> str:

@@ -33,7 +33,7 @@ from hydrasim.fluid import Fluid
 from hydrasim.units import UnitError, describe, to_si
 
 TOP_KEYS = ("name", "description", "fluid", "simulation", "components", "connections",
-            "initial", "channels")
+            "initial", "channels", "templates")   # templates: YAML anchors to reuse, ignored
 MAX_BYTES = 20 * 1024 * 1024
 
 

@@ -18,8 +18,8 @@ from hydrasim.components.loads import (force_source_kernel, mass_kernel,
                                        rotational_friction_kernel, spring_damper_kernel)
 from hydrasim.components.pumps import fixed_motor_kernel, fixed_pump_kernel
 from hydrasim.components.sensors import sensor_kernel
-from hydrasim.components.sources import (chirp_kernel, constant_kernel, ramp_kernel, sine_kernel,
-                                         step_kernel, table_kernel)
+from hydrasim.components.sources import (chirp_kernel, constant_kernel, pulse_kernel, ramp_kernel,
+                                         sine_kernel, step_kernel, table_kernel)
 from hydrasim.components.valves import (check_valve_kernel, open_centre_kernel, orifice_kernel,
                                         relief_valve_kernel, servo_valve_kernel)
 from hydrasim.fluid import compliance, physical_pressure
@@ -35,7 +35,7 @@ KERNELS = (
     pid_kernel, gain_kernel, sum_kernel, integrator_kernel,
     sensor_kernel,
     constant_kernel, step_kernel, ramp_kernel, sine_kernel, chirp_kernel, table_kernel,
-    plug_kernel,
+    plug_kernel, pulse_kernel,
 )
 
 
@@ -110,6 +110,8 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I):
             table_kernel(t, y, yp, res, w, p, i)
         elif c == 28:
             plug_kernel(t, y, yp, res, w, p, i)
+        elif c == 29:
+            pulse_kernel(t, y, yp, res, w, p, i)
 
 
 # node kinds

@@ -30,7 +30,7 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     o = I[4]
     a_a, a_b, stroke, vd_a, vd_b, m_p, b, f_c, f_s, v_s, v_eps = (
         P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10])
-    k_leak, k_stop, c_stop, p_amb, a_face = P[11], P[12], P[13], P[14], P[15]
+    k_leak, k_stop, c_stop, p_amb, a_face, chambers = P[11], P[12], P[13], P[14], P[15], P[16]
     x = w[m]
     v = w[m + 1]
     p_a = w[na]
@@ -42,8 +42,9 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     q_leak = k_leak * (p_a - p_b)
     w[na + 1] += -a_a * v - q_leak
     w[nb + 1] += a_b * v + q_leak
-    w[na + 2] += vol_a
-    w[nb + 2] += vol_b
+    if chambers > 0.0:
+        w[na + 2] += vol_a
+        w[nb + 2] += vol_b
     f_hyd = p_a * a_a - p_b * a_b - p_amb * a_face
     f_fric = friction_force(v, b, f_c, f_s, v_s, v_eps)
     f_stop = end_stop_force(x, v, 0.0, stroke, k_stop, c_stop, eps_x)
@@ -56,6 +57,8 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     w[o + 4] = f_hyd
     w[o + 5] = f_fric
     w[o + 6] = f_stop
+    w[o + 7] = a_a * v + q_leak
+    w[o + 8] = a_b * v + q_leak
 
 
 @register
@@ -86,10 +89,13 @@ class Cylinder(Component):
         (node A then obeys  (V_A / beta_eff) dp_A/dt = sum Q_A, and likewise B)
         F = p_A A_A - p_B A_B - p_amb pi d^2/4 - F_fric(v) + F_stop(x, v)
         F_fric = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
-        F_stop = k_s (penetration) - c_s v (in contact)   at x < 0 and x > L
+        F_stop = k_s d + c_s (contact weight) (speed into the stop)   at x < 0, x > L
 
+    ``chamber_volumes`` (true; false: the piston is incompressible and the
+    nodes at A and B need a volume of their own, as Hopsan's Q-type cylinder).
     Outputs: ``p_cap``, ``p_rod`` [Pa], ``x`` [m], ``v`` [m/s],
-    ``force_hydraulic``, ``force_friction``, ``force_end_stop`` [N].
+    ``force_hydraulic``, ``force_friction``, ``force_end_stop`` [N],
+    ``q_cap`` (into A), ``q_rod`` (out of B) [m^3/s].
     """
     type_name = "cylinder"
     ports = (Port("A", HYDRAULIC, "cap-side chamber"), Port("B", HYDRAULIC, "rod-side chamber"),
@@ -112,13 +118,18 @@ class Cylinder(Component):
               Param("end_stop_stiffness", "N/m", 1e9, "end-stop stiffness", "positive"),
               Param("end_stop_damping", "N*s/m", 1e6, "end-stop damping", "nonnegative"),
               Param("ambient_pressure", "Pa", 101325.0, "pressure on the rod face", "nonnegative"),
+              Param("chamber_volumes", "", True, "chambers add their volume to the A and B "
+                    "nodes (false: incompressible piston, the volume comes from connected "
+                    "volumes, like Hopsan's Q-type cylinder)", kind="bool"),
               Param("x_init", "m", float("nan"), "initial piston position"),
               Param("p_A_init", "Pa", float("nan"), "initial cap-side pressure"),
               Param("p_B_init", "Pa", float("nan"), "initial rod-side pressure"))
     outputs = (Output("p_cap", "Pa", "cap-side pressure"), Output("p_rod", "Pa", "rod-side pressure"),
                Output("x", "m", "piston position"), Output("v", "m/s", "piston velocity"),
                Output("force_hydraulic", "N"), Output("force_friction", "N"),
-               Output("force_end_stop", "N"))
+               Output("force_end_stop", "N"),
+               Output("q_cap", "m^3/s", "flow into the cap-side port A"),
+               Output("q_rod", "m^3/s", "flow out of the rod-side port B"))
     kernel = cylinder_kernel
     capacitive = ("A", "B")
 
@@ -150,7 +161,8 @@ class Cylinder(Component):
         return self["area_A"], self["area_B"], self["area_A"] - self["area_B"]
 
     def capacitive_ports(self):
-        return ("A", "B", "rod") if self["piston_mass"] > 0 else ("A", "B")
+        ports = ("A", "B") if self["chamber_volumes"] else ()
+        return ports + ("rod",) if self["piston_mass"] > 0 else ports
 
     def node_initial(self):
         out = {}
@@ -170,4 +182,4 @@ class Cylinder(Component):
                 self["piston_mass"], self["viscous_friction"], f_c, f_s,
                 self["stribeck_velocity"], self["friction_smoothing"], self["leakage"],
                 self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
-                a_face]
+                a_face, 1.0 if self["chamber_volumes"] else 0.0]

@@ -187,3 +187,32 @@ class Table(Component):
 
     def pack(self, fluid):
         return [float(self["time"].size)] + list(self["time"]) + list(self["value"])
+
+
+@njit(cache=True)
+def pulse_kernel(t, y, yp, res, w, P, I):
+    w[I[0]] = P[0] + P[1] if P[2] <= t < P[3] else P[0]
+
+
+@register
+class Pulse(Component):
+    """Rectangular pulse: ``out = base + amplitude`` for t_start <= t < t_end,
+    ``base`` otherwise (exact edges: the solver restarts at both)."""
+    type_name = "pulse"
+    ports = OUT
+    params = (Param("base", "any", 0.0, "value outside the pulse"),
+              Param("amplitude", "any", 1.0, "height of the pulse"),
+              Param("t_start", "s", 0.0, "pulse start", "nonnegative"),
+              Param("t_end", "s", None, "pulse end", "nonnegative"))
+    kernel = pulse_kernel
+
+    def validate(self):
+        if self["t_end"] <= self["t_start"]:
+            return [("t_end", "t_end must be after t_start")]
+        return []
+
+    def breakpoints(self):
+        return [self["t_start"], self["t_end"]]
+
+    def pack(self, fluid):
+        return [self["base"], self["amplitude"], self["t_start"], self["t_end"]]

@@ -329,7 +329,9 @@ def open_centre_kernel(t, y, yp, res, w, P, I):
     o = I[9]
     cd, x_max, tau, wn, zeta, rho, p_tr, load_check = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7]
     n = int(P[8])
-    k0 = 9
+    gain = P[9]
+    signed = P[10] > 0.0
+    k0 = 11
     xs = P[k0:k0 + n]
     t_pa = P[k0 + n:k0 + 2 * n]
     t_pb = P[k0 + 2 * n:k0 + 3 * n]
@@ -337,7 +339,7 @@ def open_centre_kernel(t, y, yp, res, w, P, I):
     t_bt = P[k0 + 4 * n:k0 + 5 * n]
     t_by = P[k0 + 5 * n:k0 + 6 * n]
     eps = 1e-3 * x_max
-    x_ref = min(max(w[u] * x_max, -x_max), x_max)
+    x_ref = min(max(w[u] * gain, -x_max), x_max)
     x = y[s]
     v = y[s + 1]
     res[s] = yp[s] - v
@@ -345,14 +347,22 @@ def open_centre_kernel(t, y, yp, res, w, P, I):
         res[s + 1] = yp[s + 1] - (wn * wn * (x_ref - x) - 2.0 * zeta * wn * v)
     else:
         res[s + 1] = v - (x_ref - x) / tau
-    xp = smooth_pos(x, 0.02 * eps)
-    xn = smooth_pos(-x, 0.02 * eps)
-    xa = xp + xn
-    a_pa = table(xs, t_pa, xp)
-    a_bt = table(xs, t_bt, xp)
-    a_pb = table(xs, t_pb, xn)
-    a_at = table(xs, t_at, xn)
-    a_by = table(xs, t_by, xa)
+    if signed:
+        # tables over the signed spool position: every edge has its own curve
+        a_pa = table(xs, t_pa, x)
+        a_bt = table(xs, t_bt, x)
+        a_pb = table(xs, t_pb, x)
+        a_at = table(xs, t_at, x)
+        a_by = table(xs, t_by, x)
+    else:
+        # tables over |x|: P-A and B-T open for x > 0, P-B and A-T for x < 0
+        xp = smooth_pos(x, 0.02 * eps)
+        xn = smooth_pos(-x, 0.02 * eps)
+        a_pa = table(xs, t_pa, xp)
+        a_bt = table(xs, t_bt, xp)
+        a_pb = table(xs, t_pb, xn)
+        a_at = table(xs, t_at, xn)
+        a_by = table(xs, t_by, xp + xn)
     p_p = w[pP]
     p_t = w[pT]
     p_a = w[pA]
@@ -387,13 +397,17 @@ class OpenCentreValve(Component):
 
     Ports: ``P`` (parallel supply), ``T`` (return), ``A``, ``B`` (work ports),
     ``CI``, ``CO`` (centre bypass in, out), hydraulic; ``cmd`` (signal in,
-    -1..1 of the stroke); ``spool`` (signal out, m).
+    -1..1 of the stroke, or the spool position in m with ``command:
+    position``); ``spool`` (signal out, m).
     States: ``x`` spool position [m], ``v`` spool velocity [m/s]
     (algebraic for a first-order spool).
-    Parameters: ``spool_stroke`` [m]; ``stroke`` table [m] (unsigned spool
-    travel) with the metering tables ``area_PA``, ``area_PB``, ``area_AT``,
-    ``area_BT``, ``area_bypass`` [m^2] over it (overlap and dead band come
-    from the tables); ``time_constant`` [s] for a first-order spool, or
+    Parameters: ``spool_stroke`` [m]; ``stroke`` table [m] with the metering
+    tables ``area_PA``, ``area_PB``, ``area_AT``, ``area_BT``,
+    ``area_bypass`` [m^2] over it (overlap, underlap and dead band come from
+    the tables). A ``stroke`` table from 0 is unsigned travel (P-A, B-T used
+    for x > 0, P-B, A-T for x < 0, the bypass at |x|, as datasheets give
+    them); one that starts below 0 is the signed spool position and each
+    edge is read at x (exact underlap at the centre); ``time_constant`` [s] for a first-order spool, or
     ``natural_frequency`` [Hz] and ``damping`` for a second-order one;
     ``load_check`` (true: no reverse flow from A/B to P);
     ``discharge_coefficient`` (0.7), ``transition_pressure``.
@@ -401,8 +415,9 @@ class OpenCentreValve(Component):
 
         x_ref = clip(cmd, -1, 1) x_max
         tau x' = x_ref - x      or     x'' = wn^2 (x_ref - x) - 2 zeta wn x'
-        x > 0: P->A (area_PA(x)), B->T (area_BT(x));  x < 0: P->B, A->T (of |x|)
-        bypass CI->CO: area_bypass(|x|)   (closes as the spool opens)
+        unsigned tables: x > 0: P->A (area_PA(x)), B->T (area_BT(x));
+                         x < 0: P->B, A->T (of |x|); bypass CI->CO: area_bypass(|x|)
+        signed tables:   A_ij = area_ij(x) for every edge and the bypass
         Q_ij = orifice(Cd A_ij, p_i - p_j);  load check: Q_P* = max(Q_P*, 0)
 
     Outputs: ``q_A``, ``q_B`` (into work ports), ``q_P``, ``q_T``, ``q_bypass`` [m^3/s].
@@ -426,6 +441,8 @@ class OpenCentreValve(Component):
                     "nonnegative"),
               Param("damping", "1", 0.7, "second-order spool damping", "positive"),
               Param("load_check", "", False, "load-check valve in the P feed", kind="bool"),
+              Param("command", "", "fraction", "fraction of stroke or position in m", kind="str",
+                    choices=("fraction", "position")),
               Param("discharge_coefficient", "1", 0.7, "discharge coefficient Cd", "positive"),
               P_TR)
     states = (State("x", "m", "diff", 1e-3, "spool position"),
@@ -452,7 +469,9 @@ class OpenCentreValve(Component):
         xs = self["stroke"]
         out = [self["discharge_coefficient"], self["spool_stroke"], self["time_constant"],
                2 * math.pi * self["natural_frequency"], self["damping"], fluid.density,
-               self["transition_pressure"], 1.0 if self["load_check"] else 0.0, float(xs.size)]
+               self["transition_pressure"], 1.0 if self["load_check"] else 0.0, float(xs.size),
+               self["spool_stroke"] if self["command"] == "fraction" else 1.0,
+               1.0 if xs[0] < 0 else 0.0]
         out += list(xs)
         for k in self.TABLES:
             out += list(self[k])
