@@ -10,7 +10,7 @@ fluid:
 simulation:
   t_end: 8 s
   output_step: 5 ms
-  rtol: 1e-6
+  rtol: 1e-5
 components:
   tank: {type: tank}
   pump: {type: fixed_pump, displacement: 40 cm^3/rev, speed: 1500 rpm, leakage: 1e-12}

@@ -9,7 +9,7 @@ fluid:
 simulation:
   t_end: 1.0 s
   output_step: 1 ms
-  rtol: 1e-6
+  rtol: 1e-5
 components:
   tank: {type: tank}
   pump: {type: fixed_pump, displacement: 50 cm^3/rev, speed: 1500 rpm, leakage: 2e-12}

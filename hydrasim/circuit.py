@@ -23,7 +23,7 @@ class Settings:
     """Simulation settings (YAML ``simulation:``)."""
     t_end: float = 1.0
     output_step: float = 1e-3
-    rtol: float = 1e-6
+    rtol: float = 1e-5
     max_step: float = 0.0          # 0: unbounded
     max_num_steps: int = 200000
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 SQRT2 = math.sqrt(2.0)
@@ -98,3 +99,39 @@ def ramp_c1(x, eps):
     if x >= eps:
         return x - 0.5 * eps
     return 0.5 * x * x / eps
+
+
+@njit(cache=True)
+def hermite(t, y, yp, tq):
+    """Cubic Hermite interpolation of states ``y`` and derivatives ``yp``
+    given at the solver's steps ``t`` onto the times ``tq`` (4th-order
+    accurate between steps); returns (y(tq), y'(tq))."""
+    nq = tq.shape[0]
+    n = y.shape[1]
+    yq = np.empty((nq, n))
+    dq = np.empty((nq, n))
+    if t.shape[0] == 1:
+        for k in range(nq):
+            yq[k, :] = y[0]
+            dq[k, :] = yp[0]
+        return yq, dq
+    i = 0
+    for k in range(nq):
+        while i < t.shape[0] - 2 and t[i + 1] <= tq[k]:
+            i += 1
+        h = t[i + 1] - t[i]
+        s = (tq[k] - t[i]) / h
+        s2 = s * s
+        s3 = s2 * s
+        h00 = 2 * s3 - 3 * s2 + 1
+        h10 = (s3 - 2 * s2 + s) * h
+        h01 = -2 * s3 + 3 * s2
+        h11 = (s3 - s2) * h
+        g00 = (6 * s2 - 6 * s) / h
+        g10 = 3 * s2 - 4 * s + 1
+        g01 = (-6 * s2 + 6 * s) / h
+        g11 = 3 * s2 - 2 * s
+        for j in range(n):
+            yq[k, j] = h00 * y[i, j] + h10 * yp[i, j] + h01 * y[i + 1, j] + h11 * yp[i + 1, j]
+            dq[k, j] = g00 * y[i, j] + g10 * yp[i, j] + g01 * y[i + 1, j] + g11 * yp[i + 1, j]
+    return yq, dq

@@ -20,29 +20,43 @@ class Result:
     gives ``"Pa"``; ``result.names`` lists every trace; ``result.t`` is time [s].
     """
 
-    def __init__(self, t, traces: dict[str, np.ndarray], units: dict[str, str],
-                 stats: dict | None = None, provenance: dict | None = None):
+    def __init__(self, t, traces: dict[str, np.ndarray] | None = None,
+                 units: dict[str, str] | None = None, stats: dict | None = None,
+                 provenance: dict | None = None, states=None):
         self.t = np.asarray(t)
-        self._traces = traces
-        self._units = units
+        self._traces = dict(traces or {})
+        self._units = dict(units or {})
         self.stats = stats or {}
         self.provenance = provenance or {}
+        # states = (y, yp, {name: ("y"|"w", column)}, compute_w): traces that are
+        # component outputs are computed from the states on first access
+        self._index: dict[str, tuple[str, int]] = {}
+        self._y = self._yp = self._w = None
+        self._compute_w = None
+        if states is not None:
+            self._y, self._yp, self._index, self._compute_w = states
 
     @property
     def names(self) -> list[str]:
-        return list(self._traces)
+        return list(self._traces) + [n for n in self._index if n not in self._traces]
 
     def __contains__(self, name: str) -> bool:
-        return name in self._traces
+        return name in self._traces or name in self._index
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in ("t", "time"):
             return self.t
-        try:
+        if name in self._traces:
             return self._traces[name]
-        except KeyError:
-            hint = suggest(name, self._traces, n=5)
-            raise KeyError(f"no trace {name!r}" + (f"; {hint}" if hint else "")) from None
+        if name in self._index:
+            kind, j = self._index[name]
+            if kind == "y":
+                return self._y[:, j]
+            if self._w is None:
+                self._w = self._compute_w()
+            return self._w[:, j]
+        hint = suggest(name, self.names, n=5)
+        raise KeyError(f"no trace {name!r}" + (f"; {hint}" if hint else ""))
 
     def unit(self, name: str) -> str:
         return self._units[name]
@@ -68,14 +82,14 @@ class Result:
                 buf.write(f"# {k}: {v}\n")
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(["time [s]"] + [f"{c} [{self._units[n]}]" for c, n in cols.items()])
-        data = np.column_stack([self.t] + [self._traces[n] for n in cols.values()])
+        data = np.column_stack([self.t] + [self[n] for n in cols.values()])
         for row in data:
             w.writerow([f"{v:.10g}" for v in row])
         atomic_write(path, buf.getvalue())
 
     def __repr__(self) -> str:
         return (f"<Result {len(self.t)} samples, t = {self.t[0]:g}..{self.t[-1]:g} s, "
-                f"{len(self._traces)} traces>")
+                f"{len(self.names)} traces>")
 
 
 def atomic_write(path: str, text: str) -> None:

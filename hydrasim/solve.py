@@ -25,6 +25,7 @@ import hydrasim
 from hydrasim.assembly import Model, assemble
 from hydrasim.circuit import Circuit
 from hydrasim.errors import SolverError
+from hydrasim.numerics import hermite
 from hydrasim.result import Result, now_iso
 
 
@@ -117,28 +118,34 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     if max_step > 0:
         opts["max_step"] = max_step
 
-    ts, ys, yps = [], [], []
+    ts, ys, yps = [], [], []         # solution on the output grid
     y = model.y0.copy()
     yp = np.zeros_like(y)
-    nfev = njev = 0
+    nfev = njev = nsteps = 0
     wall0 = _time.perf_counter()
     for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
         if b - a <= 0:
             continue
-        inner = grid[(grid > a + 1e-12 * max(1, a)) & (grid < b - 1e-12 * max(1, b))]
-        tspan = np.concatenate(([a], inner, [b]))
         fn.t_hold = np.nextafter(b, -math.inf)
         solver = IDA(fn, calc_init_dt=min(1e-6, 0.01 * (b - a)), **opts)
-        sol = solver.solve(tspan, y, yp)
+        # every internal step is returned (t, y, y'); the output grid is filled
+        # by cubic Hermite interpolation, which costs far less than asking
+        # IDA to stop at each output time
+        sol = solver.solve(np.array([a, b]), y, yp)
         nfev += sol.nfev
         njev += sol.njev
-        start = 0 if k == 0 else 1
-        if len(sol.t) > start:
-            ts.append(sol.t[start:])
-            ys.append(sol.y[start:])
-            yps.append(sol.yp[start:])
+        nsteps += max(len(sol.t) - 1, 0)
+        inner = grid[(grid >= a) & (grid < b)] if k < len(edges) - 2 else \
+            grid[(grid >= a) & (grid <= b)]
+        if len(sol.t):
+            tq = inner[inner <= sol.t[-1]]
+            yq, ypq = hermite(sol.t, np.ascontiguousarray(sol.y), np.ascontiguousarray(sol.yp),
+                              np.ascontiguousarray(tq))
+            ts.append(tq)
+            ys.append(yq)
+            yps.append(ypq)
         if not sol.success:
-            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts else None
+            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts and sum(map(len, ts)) else None
             t_fail = float(sol.t[-1]) if len(sol.t) else a
             names = _suspects(model, sol, atol, rtol)
             raise SolverError(
@@ -151,7 +158,8 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
         if progress is not None:
             progress(b, t_end)
     wall = _time.perf_counter() - wall0
-    stats = {"nfev": nfev, "njev": njev, "wall_time": wall, "segments": len(edges) - 1,
+    stats = {"nfev": nfev, "njev": njev, "steps": nsteps, "wall_time": wall,
+             "segments": len(edges) - 1,
              "n_states": model.n, "rtol": rtol}
     return _result(model, ts, ys, yps, stats, st, t_end)
 
@@ -177,18 +185,18 @@ def _result(model: Model, ts, ys, yps, stats, st, t_end) -> Result:
     t = np.concatenate(ts)
     y = np.vstack(ys)
     yp = np.vstack(yps)
-    w = model.observe(t, y, yp)
-    traces: dict[str, np.ndarray] = {}
+    index: dict[str, tuple[str, int]] = {}
     units: dict[str, str] = {}
     for name, (j, unit) in model.outputs.items():
-        traces[name] = w[:, j].copy()
+        index[name] = ("w", j)
         units[name] = unit
     for j, name in enumerate(model.state_names):
-        key = name if name not in traces else f"state:{name}"
-        traces[key] = y[:, j].copy()
+        key = name if name not in index else f"state:{name}"
+        index[key] = ("y", j)
         units[key] = model.state_units[j]
     circ = model.circuit
     prov = {"hydrasim": hydrasim.__version__, "date": now_iso(), "circuit": circ.source or circ.name}
     if circ.source_lines:
         prov["circuit_sha256"] = hashlib.sha256("".join(circ.source_lines).encode()).hexdigest()
-    return Result(t, traces, units, stats, prov)
+    return Result(t, units=units, stats=stats, provenance=prov,
+                  states=(y, yp, index, lambda: model.observe(t, y, yp)))

@@ -73,7 +73,7 @@ connections:
 
 def test_an_integrator_breaks_a_signal_loop():
     c = circuit("""\
-simulation: {t_end: 1 s}
+simulation: {t_end: 1 s, rtol: 1e-9}
 components:
   g: {type: gain, k: -2}
   i: {type: integrator, init: 1}

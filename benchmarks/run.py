@@ -1,0 +1,131 @@
+#!/usr/bin/env python3
+"""hydrasim benchmark: wall time of simulating the example and peer circuits.
+
+Per case: simulated time, wall time (median of --repeat runs after a warm-up;
+loading or compiling the numba kernels is timed separately), real-time factor,
+IDA steps, residual and Jacobian calls, and the error against a tight-tolerance
+reference run of the same circuit. Peer circuits are listed beside Hopsan's own
+times from ../shared/data/hopsan-reference (skipped when that folder is absent).
+
+    python benchmarks/run.py [--repeat 5] [--rtol R] [--markdown out.md]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import hydrasim  # noqa: E402
+from hydrasim.assembly import assemble  # noqa: E402
+from hydrasim.solve import warm_up  # noqa: E402
+
+# (name, circuit file, simulated time [s] or None for the file's, traces for the error check)
+CASES = [
+    ("servo position loop (a)", "circuits/servo_position.yaml", 10.0, ["cyl.x", "cyl.p_cap"]),
+    ("open-centre lift (b)", "circuits/open_centre_lift.yaml", None, ["cyl.x", "cyl.p_cap"]),
+    ("two open-centre sections (c)", "circuits/open_centre_two_sections.yaml", 10.0,
+     ["lift.x", "push.x", "node:supply.p"]),
+]
+# Hopsan 2.24 times from the reference README (SimulationTime, hopsancli wall)
+PEERS = [
+    ("position_servo", 12.27e-3, 28e-3, ["sensor.out", "cyl.p_cap"]),
+    ("open_centre", 13.75e-3, 38e-3, ["speed1.out", "pump_volume.p"]),
+    ("relief_valve", 0.23e-3, 10e-3, ["volume.p"]),
+    ("cylinder_q_endstop_test", 2.47e-3, 15e-3, ["position.out", "piston.p_cap"]),
+]
+
+
+def machine() -> str:
+    cpu = platform.processor() or ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+    import sksundae
+    return (f"{cpu}, {os.cpu_count()} cores; Python {platform.python_version()}, "
+            f"numpy {np.__version__}, numba {numba.__version__}, "
+            f"scikit-sundae {sksundae.__version__}")
+
+
+def bench(path, t_end, traces, repeat, rtol):
+    circuit = hydrasim.load_circuit(ROOT / path)
+    model = assemble(circuit)
+    jit = warm_up(model)
+    kw = {"t_end": t_end, "rtol": rtol}
+    hydrasim.simulate(model, **kw)                      # warm-up run
+    walls, walls_all = [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = hydrasim.simulate(model, **kw)
+        walls.append(time.perf_counter() - t0)
+        for n in traces:
+            r[n]
+        r[r.names[0]]
+        walls_all.append(time.perf_counter() - t0)
+    ref = hydrasim.simulate(model, t_end=t_end, rtol=1e-9)
+    err = {n: float(np.max(np.abs(r[n] - ref[n])) / max(np.ptp(ref[n]), 1e-300)) for n in traces}
+    return {"t_sim": float(r.t[-1]), "wall": statistics.median(walls),
+            "wall_all": statistics.median(walls_all), "jit": jit, "steps": r.stats["steps"],
+            "nfev": r.stats["nfev"], "njev": r.stats["njev"], "n": model.n,
+            "rtol": r.stats["rtol"], "err": max(err.values())}
+
+
+def row(name, b, extra=""):
+    return (f"| {name} | {b['n']} | {b['rtol']:g} | {b['t_sim']:g} | {b['wall'] * 1e3:.1f} | "
+            f"{b['wall_all'] * 1e3:.1f} | {b['t_sim'] / b['wall']:.0f}x | {b['steps']} | "
+            f"{b['nfev']} | {b['njev']} | {b['err']:.1e} |{extra}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--rtol", type=float, default=None, help="override every circuit's rtol")
+    ap.add_argument("--markdown", help="also write the tables to this file")
+    ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
+    args = ap.parse_args(argv)
+    head = ("| case | states | rtol | simulated [s] | wall, solve [ms] | wall, + all traces [ms] "
+            "| real-time factor | IDA steps | residual calls | Jacobians | max error / range |")
+    sep = "|" + "---|" * (head.count("|") - 1)
+    out = [f"machine: {machine()}", f"median of {args.repeat} runs after a warm-up", "", head, sep]
+    jits = []
+    for name, path, t_end, traces in CASES:
+        b = bench(path, t_end, traces, args.repeat, args.rtol)
+        jits.append(b["jit"])
+        out.append(row(name, b))
+        print(out[-1], flush=True)
+    ref_dir = pathlib.Path(args.shared) / "data" / "hopsan-reference"
+    if ref_dir.exists():
+        out += ["", "Peer circuits beside Hopsan 2.24 (its SimulationTime and hopsancli wall time, "
+                "from the reference README):", "",
+                head + " Hopsan SimulationTime [ms] | Hopsan wall [ms] |",
+                sep + "---|---|"]
+        for name, h_sim, h_wall, traces in PEERS:
+            b = bench(f"circuits/peer/{name}.yaml", None, traces, args.repeat, args.rtol)
+            out.append(row(name, b, f" {h_sim * 1e3:.2f} | {h_wall * 1e3:.0f} |"))
+            print(out[-1], flush=True)
+    else:
+        out.append(f"(peer circuits skipped: {ref_dir} not found)")
+    out.append("")
+    out.append(f"kernel load per process (numba cache; compile on the first run after an "
+               f"install): {jits[0]:.2f} s")
+    text = "\n".join(out)
+    print("\n" + text)
+    if args.markdown:
+        pathlib.Path(args.markdown).write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
