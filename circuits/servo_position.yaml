@@ -1,5 +1,5 @@
 # (a) Position servo: pump + relief + servo 4/3 valve + cylinder + mass + PID loop.
-# A 30 L/min pump feeds a 21 MPa supply; a 40 L/min (at 7 MPa) servo valve with a
+# A 75 L/min pump feeds a 21 MPa supply; a 40 L/min (at 7 MPa) servo valve with a
 # 100 Hz spool drives a 50/28 x 300 mm cylinder that moves a 200 kg mass.
 # The PID closes the position loop; the set point steps 100 -> 200 mm at t = 0.2 s.
 name: servo position loop
@@ -38,7 +38,9 @@ components:
   load: {type: mass, mass: 200 kg}
   sensor: {type: position_sensor}
   setpoint: {type: step, initial: 0.1 m, final: 0.2 m, time: 0.2 s}
-  pid: {type: pid, kp: 34, ki: 20, u_min: -1, u_max: 1}
+  # proportional position loop: the valve-controlled cylinder integrates already;
+  # kp = 40 /m gives a velocity gain of about 25 1/s, well below the oil column's 2 zeta w_h
+  pid: {type: pid, kp: 40, u_min: -1, u_max: 1}
 connections:
   - [tank.port, pump.inlet, relief.T, valve.T]
   - {node: supply, ports: [pump.outlet, supply.port, relief.P, valve.P]}

@@ -104,9 +104,14 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
                           0.0, [])
     n_out = int(round(t_end / dt))
     grid = np.linspace(0.0, n_out * dt, n_out + 1)
-    if grid[-1] < t_end - 1e-12 * t_end:
+    grid = grid[grid <= t_end * (1 + 1e-12)]
+    if abs(grid[-1] - t_end) <= 1e-9 * t_end:
+        grid[-1] = t_end
+    else:
         grid = np.append(grid, t_end)
     cuts = [b for b in model.breakpoints if 0.0 < b < t_end]
+    for b in cuts:          # grid points a rounding error away from a breakpoint sit on it
+        grid[np.abs(grid - b) <= 1e-9 * max(b, dt)] = b
     edges = [0.0] + cuts + [t_end]
 
     fn = _Residual(model)
@@ -131,7 +136,17 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
         # every internal step is returned (t, y, y'); the output grid is filled
         # by cubic Hermite interpolation, which costs far less than asking
         # IDA to stop at each output time
-        sol = solver.solve(np.array([a, b]), y, yp)
+        try:
+            sol = solver.solve(np.array([a, b]), y, yp)
+        except RuntimeError as exc:          # IDACalcIC and other setup failures
+            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts else None
+            names = _imbalanced(model, a, y, yp, fn)
+            raise SolverError(
+                f"IDA could not start at t = {a:.6g} s: {exc}. No consistent initial values "
+                f"exist: the equations furthest from balance are {', '.join(names)}. A node "
+                "without volume must be able to pass its flow somewhere (is a valve closed "
+                "on it, or a flow source pumping into a dead end?). Results up to "
+                f"t = {a:.6g} s are kept (error.partial).", a, names, partial) from None
         nfev += sol.nfev
         njev += sol.njev
         nsteps += max(len(sol.t) - 1, 0)
@@ -162,6 +177,15 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
              "segments": len(edges) - 1,
              "n_states": model.n, "rtol": rtol}
     return _result(model, ts, ys, yps, stats, st, t_end)
+
+
+def _imbalanced(model: Model, t, y, yp, fn, n: int = 3) -> list[str]:
+    """Algebraic states whose equations are furthest from zero at (t, y, y')."""
+    res = np.zeros(model.n)
+    fn(t, y, yp, res)
+    idx = model.algebraic_idx if len(model.algebraic_idx) else np.arange(model.n)
+    order = idx[np.argsort(np.abs(res[idx]))[::-1][:n]]
+    return [f"{model.state_names[i]} (residual {res[i]:.3g})" for i in order]
 
 
 def _suspects(model: Model, sol, atol, rtol, n: int = 4) -> list[str]:

@@ -8,6 +8,7 @@ import textwrap
 import pytest
 
 import hydrasim
+import hydrasim.solve
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SHARED = pathlib.Path(os.environ.get("HYDRASIM_SHARED", ROOT.parent / "shared"))
@@ -28,3 +29,18 @@ def shared(path: str) -> pathlib.Path:
     if not p.exists():
         pytest.skip(f"shared data {p} not present (the team's ../shared folder is needed)")
     return p
+
+
+#: component types simulated by the suite so far (see tests/test_registry.py)
+SIMULATED_TYPES: set[str] = set()
+_simulate = hydrasim.solve.simulate
+
+
+def _recording_simulate(circuit, *a, **k):
+    result = _simulate(circuit, *a, **k)
+    circ = getattr(circuit, "circuit", circuit)
+    SIMULATED_TYPES.update(c.type_name for c in circ.components.values())
+    return result
+
+
+hydrasim.simulate = hydrasim.solve.simulate = _recording_simulate

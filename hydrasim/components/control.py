@@ -47,7 +47,8 @@ class PID(Component):
     Parameters: ``kp``, ``ki`` [1/s], ``kd`` [s] (gains on e = setpoint -
     measurement, output in the unit the consumer expects); ``derivative_filter``
     T_f [s] (0.01); ``u_min``, ``u_max`` (-inf, inf); ``tracking_gain`` k_t
-    [1/s] (default ki/kp, or 1/T_f without proportional gain).
+    [1/s] (default ki/kp, or 1/T_f without proportional gain);
+    ``integral_init`` (initial integral term, 0).
     Equations::
 
         e = setpoint - measurement
@@ -136,7 +137,8 @@ class Sum(Component):
 
     Ports: ``in1``, ``in2``, ``in3`` (signal in; in2, in3 optional),
     ``out`` (signal out). Parameters: ``signs``: three weights (default
-    [1, 1, 1]; ``[1, -1]`` makes a subtractor).
+    [1, 1, 1]; ``[1, -1]`` makes a subtractor); ``zero``: the value a free
+    input counts as (0).
     """
     type_name = "sum"
     ports = (Port("in1", SIGNAL_IN), Port("in2", SIGNAL_IN, "", "zero"),

@@ -156,7 +156,8 @@ class ForceSource(Component):
     """External force on a translational node (positive along +x).
 
     Ports: ``port`` (translational), ``f_set`` (signal in, N, optional).
-    Parameters: ``force`` [N] (0). Outputs: ``force`` [N].
+    Parameters: ``force`` [N] (0), used when ``f_set`` is free.
+    Equations: ``F_node += f_set``. Outputs: ``force`` [N].
     """
     type_name = "force_source"
     ports = (Port("port", TRANSLATIONAL), Port("f_set", SIGNAL_IN, "force [N]", "force"))
@@ -231,7 +232,8 @@ class TorqueSource(Component):
     a load that resists a motor turning forward is negative.
 
     Ports: ``port`` (rotational), ``t_set`` (signal in, N m, optional).
-    Parameters: ``torque`` [N m] (0). Outputs: ``torque`` [N*m].
+    Parameters: ``torque`` [N m] (0), used when ``t_set`` is free.
+    Equations: ``T_node += t_set``. Outputs: ``torque`` [N*m].
     """
     type_name = "torque_source"
     ports = (Port("port", ROTATIONAL), Port("t_set", SIGNAL_IN, "torque [N m]", "torque"))

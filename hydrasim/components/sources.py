@@ -71,7 +71,7 @@ def ramp_kernel(t, y, yp, res, w, P, I):
 @register
 class Ramp(Component):
     """Ramp from ``initial`` at ``t_start`` to ``final`` at ``t_end``, constant
-    outside."""
+    outside: ``out = initial + (final - initial) (t - t_start)/(t_end - t_start)``."""
     type_name = "ramp"
     ports = OUT
     params = (Param("initial", "any", 0.0, "value before t_start"),
@@ -103,8 +103,8 @@ def sine_kernel(t, y, yp, res, w, P, I):
 
 @register
 class Sine(Component):
-    """Sine: ``out = offset + amplitude sin(2 pi f (t - t_start) + phase)`` for
-    t >= t_start, ``offset`` before."""
+    """Sine: ``out = offset + amplitude sin(2 pi frequency (t - t_start) + phase)``
+    for t >= t_start, ``offset`` before (``frequency`` in Hz, ``phase`` in rad)."""
     type_name = "sine"
     ports = OUT
     params = (Param("amplitude", "any", 1.0, "amplitude"),
@@ -136,11 +136,12 @@ def chirp_kernel(t, y, yp, res, w, P, I):
 
 @register
 class Chirp(Component):
-    """Linear chirp from ``f_start`` to ``f_end`` over ``duration``::
+    """Linear chirp from ``f_start`` to ``f_end`` [Hz] over ``duration`` [s],
+    starting at ``t_start``, around ``offset`` with ``amplitude``::
 
-        out = offset + A sin(2 pi (f0 tau + (f1 - f0) tau^2 / (2 T))),  tau = t - t_start
-
-    (the phase is held after the sweep ends)."""
+        out = offset + amplitude sin(2 pi (f_start tau + (f_end - f_start) tau^2 / (2 duration)))
+        tau = min(t - t_start, duration)       (the phase is held after the sweep)
+    """
     type_name = "chirp"
     ports = OUT
     params = (Param("amplitude", "any", 1.0, "amplitude"),

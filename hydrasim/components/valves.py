@@ -150,7 +150,8 @@ class ReliefValve(Component):
     the reference pressure drop; ``flow_force_gradient`` k_cf [m^3/(s Pa)]
     (optional: flow-force droop, default none); ``reference_pressure`` [Pa]
     (7 MPa); ``max_flow`` [m^3/s] fully open at the reference pressure
-    drop; ``time_constant`` [s] (0).
+    drop; ``time_constant`` [s] (0); ``transition_pressure`` [Pa] (1e4:
+    below it the flow law turns laminar).
     Equations::
 
         dp       = p_P - p_T
@@ -252,7 +253,8 @@ class ServoValve(Component):
     ``overlap_BT`` [m] (positive: overlap/dead band, negative: underlap);
     ``leakage_area`` [m^2] per edge (null leakage, 0); ``command``:
     ``fraction`` (cmd in -1..1 of the stroke, default) or ``position``
-    (cmd is the demanded spool position in m); ``discharge_coefficient``.
+    (cmd is the demanded spool position in m); ``discharge_coefficient``;
+    ``transition_pressure`` [Pa] (laminar below it).
     Equations::
 
         x_ref = clip(cmd * (x_max or 1), -x_max, x_max)

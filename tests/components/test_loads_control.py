@@ -146,3 +146,32 @@ def test_pid_first_order_plant_and_anti_windup():
     # without tracking the integral winds up and the overshoot grows
     wound = limited(0.0)
     assert wound["plant.out"].max() > lim["plant.out"].max() + 0.05
+
+
+def test_sum_and_pressure_and_angle_sensors():
+    """A pressure sensor reads a ramping volume; the sum block subtracts a
+    constant; an angle sensor integrates a motor shaft driven at constant speed."""
+    r = run("""
+        fluid: {bulk_modulus: 1 GPa}
+        simulation: {t_end: 0.1 s, output_step: 1 ms, rtol: 1e-9}
+        components:
+          src: {type: flow_source, flow: 1e-4}
+          vol: {type: volume, volume: 1 L}
+          ps: {type: pressure_sensor, gain: 1e-6}
+          ref: {type: constant, value: 0.101325}
+          diff: {type: sum, signs: [1, -1]}
+          i: {type: integrator}
+          w: {type: constant, value: 5 rad/s}
+          j: {type: inertia, inertia: 1, speed_init: 5}
+          ang: {type: angle_sensor}
+        connections:
+          - [src.port, vol.port, ps.port]
+          - [ps.out, diff.in1]
+          - [ref.out, diff.in2]
+          - [diff.out, i.in]
+          - [j.port, ang.port]
+    """)
+    mpa = 1e9 * 1e-4 / 1e-3 * r.t / 1e6                  # gauge pressure in MPa
+    np.testing.assert_allclose(r["diff.out"], mpa, atol=1e-9)
+    np.testing.assert_allclose(r["i.out"], 0.5 * 100 * r.t ** 2, atol=1e-9)
+    np.testing.assert_allclose(r["ang.out"], 5 * r.t, atol=1e-9)

@@ -1,0 +1,50 @@
+"""The command line: real files, exit codes, messages without tracebacks."""
+import subprocess
+import sys
+
+from tests.conftest import ROOT
+
+
+def hydrasim(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "hydrasim.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+def test_simulate_writes_csv(tmp_path):
+    out = tmp_path / "servo.csv"
+    p = hydrasim("simulate", str(ROOT / "circuits" / "servo_position.yaml"), "--t-end", "0.3",
+                 "-o", str(out), "--traces", "cyl.x,cyl.p_cap")
+    assert p.returncode == 0, p.stderr
+    assert "0.3 s simulated" in p.stdout
+    header = [ln for ln in out.read_text().splitlines() if not ln.startswith("#")][0]
+    assert header == "time [s],cyl.x [m],cyl.p_cap [Pa]"
+
+
+def test_validate_and_types():
+    p = hydrasim("validate", str(ROOT / "circuits" / "open_centre_two_sections.yaml"))
+    assert p.returncode == 0 and "OK" in p.stdout and "algebraic" in p.stdout
+    p = hydrasim("types", "cylinder")
+    assert p.returncode == 0 and "bore" in p.stdout
+
+
+def test_errors_exit_nonzero_without_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("components:\n  p: {type: fixed_pmp}\n")
+    p = hydrasim("validate", str(bad))
+    assert p.returncode == 1
+    assert "bad.yaml:2" in p.stderr and "fixed_pump" in p.stderr
+    assert "Traceback" not in p.stderr
+    p = hydrasim("simulate", str(tmp_path / "missing.yaml"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    p = hydrasim("simulate", str(ROOT / "circuits" / "servo_position.yaml"), "--t-end", "0.01",
+                 "-o", str(tmp_path / "x.csv"), "--traces", "cyl.pcap")
+    assert p.returncode == 1 and "did you mean" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_refuses_to_overwrite_the_circuit(tmp_path):
+    src = (ROOT / "circuits" / "servo_position.yaml").read_text()
+    c = tmp_path / "c.yaml"
+    c.write_text(src)
+    p = hydrasim("simulate", str(c), "--t-end", "0.01", "-o", str(c))
+    assert p.returncode == 1
+    assert c.read_text() == src

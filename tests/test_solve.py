@@ -1,0 +1,78 @@
+"""Solver behaviour: failures are explained, results are kept, CSV has units."""
+import csv
+
+import numpy as np
+import pytest
+
+import hydrasim
+from hydrasim import SolverError
+from tests.conftest import circuit, run
+
+DEAD_END = """
+    simulation: {t_end: 1 s}
+    components:
+      tank: {type: tank}
+      src: {type: flow_source}
+      q: {type: step, initial: -1e-4, final: 1e-4, time: 0.5 s}
+      cv: {type: check_valve, area: 10 mm^2}
+    connections:
+      - [src.port, cv.B]
+      - [cv.A, tank.port]
+      - [q.out, src.q_set]
+"""
+
+
+def test_failure_names_time_states_and_keeps_partial_result():
+    """Until 0.5 s the source draws oil from the tank through the check valve;
+    then it pumps into a node without volume whose only exit is that closed
+    check valve: no solution exists, and the error says where and when."""
+    with pytest.raises(SolverError) as e:
+        run(DEAD_END)
+    err = e.value
+    assert "IDA could not start at t = 0.5 s" in str(err)
+    assert err.t_fail == pytest.approx(0.5)
+    assert any("src.port.p" in s for s in err.states)
+    part = err.partial
+    assert part is not None and 0.498 <= part.t[-1] < 0.5
+    assert np.all(part["cv.q"][part.t < 0.49] > 0)      # it was feeding the source
+
+
+def test_inputs_step_exactly_at_their_time():
+    r = run("""
+        simulation: {t_end: 0.3 s, output_step: 0.1 s}
+        components:
+          s: {type: step, initial: 1, final: 2, time: 0.1 s}
+          i: {type: integrator}
+        connections:
+          - [s.out, i.in]
+    """)
+    # the output grid point at the step shows the new value; the integral has no
+    # error from smearing the jump across a step
+    assert list(r["s.out"]) == [1, 2, 2, 2]
+    assert list(r.t) == pytest.approx([0, 0.1, 0.2, 0.3])
+    assert r["i.out"][-1] == pytest.approx(0.1 + 2 * 0.2, rel=1e-9)
+
+
+def test_csv_has_units_in_header_and_provenance(tmp_path):
+    c = circuit("""
+        simulation: {t_end: 0.05 s, output_step: 1 ms}
+        components:
+          tank: {type: tank}
+          pump: {type: fixed_pump, displacement: 10 cm^3/rev, speed: 1500 rpm}
+          vol: {type: volume, volume: 0.1 L}
+        connections:
+          - [tank.port, pump.inlet]
+          - [pump.outlet, vol.port]
+    """)
+    r = hydrasim.simulate(c)
+    out = tmp_path / "r.csv"
+    r.to_csv(out, ["vol.p", "pump.q"])
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("# hydrasim:")
+    header = next(csv.reader([ln for ln in lines if not ln.startswith("#")][:1]))
+    assert header == ["time [s]", "vol.p [Pa]", "pump.q [m^3/s]"]
+    n_comments = sum(ln.startswith("#") for ln in lines)
+    data = np.loadtxt(out, delimiter=",", skiprows=n_comments + 1)
+    np.testing.assert_allclose(data[:, 1], r["vol.p"], rtol=1e-9)
+    with pytest.raises(KeyError, match="did you mean"):
+        r["vol.pp"]
