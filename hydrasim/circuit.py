@@ -25,10 +25,8 @@ class Settings:
     output_step: float = 1e-3
     rtol: float = 1e-5
     max_step: float = 0.0          # 0: unbounded
-    max_num_steps: int = 200000
 
-    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s",
-             "max_num_steps": "1"}
+    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s"}
 
 
 @dataclass

@@ -116,7 +116,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
 
     fn = _Residual(model)
     atol = rtol * model.atol_scale
-    opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0", max_num_steps=st.max_num_steps,
+    opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0",
                 linsolver="dense", jacfn=_Jacobian(model, fn))
     if len(model.algebraic_idx):
         opts["algebraic_idx"] = model.algebraic_idx
