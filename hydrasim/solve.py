@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import time as _time
 
 import numpy as np
@@ -84,13 +85,125 @@ def warm_up(model: Model) -> float:
     return _time.perf_counter() - t0
 
 
+class _Failure:
+    """Why a segment stopped early: 'start' (no consistent initial values) or
+    'step' (IDA failed during the integration)."""
+
+    def __init__(self, kind, t, message, states):
+        self.kind, self.t, self.message, self.states = kind, t, message, states
+
+
+class _SksundaeBackend:
+    """``sksundae.ida.IDA`` with the compiled residual and Jacobian as Python
+    callbacks (the reference path; about 3 us of overhead per callback)."""
+
+    name = "sksundae"
+
+    def __init__(self, model, rtol, atol, max_step):
+        self.model = model
+        self.fn = _Residual(model)
+        self.opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0", linsolver="dense",
+                         jacfn=_Jacobian(model, self.fn))
+        if len(model.algebraic_idx):
+            self.opts["algebraic_idx"] = model.algebraic_idx
+        if max_step > 0:
+            self.opts["max_step"] = max_step
+        self.atol, self.rtol = atol, rtol
+        self.nsteps = self.nfev = self.njev = 0
+
+    def segment(self, a, b, y, yp, t_hold, ic_step):
+        self.fn.t_hold = t_hold
+        solver = IDA(self.fn, calc_init_dt=ic_step, **self.opts)
+        try:
+            sol = solver.solve(np.array([a, b]), y, yp)
+        except RuntimeError as exc:          # IDACalcIC and other setup failures
+            return (np.array([a]), y[None, :], yp[None, :],
+                    _Failure("start", a, str(exc), _imbalanced(self.model, a, y, yp, self.fn)))
+        self.nfev += sol.nfev
+        self.njev += sol.njev
+        self.nsteps += max(len(sol.t) - 1, 0)
+        fail = None
+        if not sol.success:
+            t_fail = float(sol.t[-1]) if len(sol.t) else a
+            fail = _Failure("step", t_fail, f"{sol.message.strip()} (status {sol.status})",
+                            _suspects(self.model, sol, self.atol, self.rtol))
+        return sol.t, np.ascontiguousarray(sol.y), np.ascontiguousarray(sol.yp), fail
+
+    def close(self):
+        pass
+
+
+class _CBackend:
+    """SUNDIALS IDA through its C API with compiled callbacks
+    (:mod:`hydrasim.ida_c`): no Python inside a step."""
+
+    name = "sundials"
+
+    def __init__(self, model, rtol, atol, max_step):
+        from hydrasim import ida_c
+        self.model = model
+        self.ida_c = ida_c
+        self.s = ida_c.Solver(model, rtol, atol, max_step)
+
+    def segment(self, a, b, y, yp, t_hold, ic_step):
+        ida_c = self.ida_c
+        names = self.model.state_names
+        units = self.model.state_units
+        try:
+            ts, ys, yps, err = self.s.segment(a, b, y, yp, t_hold, ic_step)
+        except ida_c.IDAError as exc:
+            fn = _Residual(self.model)
+            kind = "start" if exc.where in ("IDACalcIC", "IDAGetConsistentIC") else "step"
+            return (np.array([a]), y[None, :], yp[None, :],
+                    _Failure(kind, a, str(exc), _imbalanced(self.model, a, y, yp, fn)))
+        fail = None
+        if err is not None:
+            yl = ys[-1]
+            states = [f"{names[i]} (= {yl[i]:.4g} {units[i]})" for i in err.suspects]
+            fail = _Failure("step", float(ts[-1]), f"{err.name} (flag {err.flag})", states)
+        return ts, ys, yps, fail
+
+    @property
+    def nsteps(self):
+        return self.s.nsteps
+
+    @property
+    def nfev(self):
+        return self.s.nfev
+
+    @property
+    def njev(self):
+        return self.s.njev
+
+    def close(self):
+        self.s.close()
+
+
+def _backend(name: str | None):
+    from hydrasim import ida_c
+    name = name or os.environ.get("HYDRASIM_SOLVER") or "auto"
+    if name == "auto":
+        return _CBackend if ida_c.AVAILABLE else _SksundaeBackend
+    if name == "sundials":
+        if not ida_c.AVAILABLE:
+            raise SolverError("solver 'sundials' needs the SUNDIALS libraries that "
+                              "scikit-sundae ships; they were not found", 0.0, [])
+        return _CBackend
+    if name == "sksundae":
+        return _SksundaeBackend
+    raise SolverError(f"unknown solver {name!r}: use 'auto', 'sundials' or 'sksundae'", 0.0, [])
+
+
 def simulate(circuit: Circuit | Model, t_end: float | None = None,
              output_step: float | None = None, rtol: float | None = None,
-             max_step: float | None = None, progress=None) -> Result:
+             max_step: float | None = None, progress=None, solver: str | None = None) -> Result:
     """Simulate a circuit (or an assembled model) from t = 0 to ``t_end``.
 
     Defaults come from the circuit's ``simulation:`` settings. ``progress``,
-    if given, is called as ``progress(t, t_end)`` after every segment chunk.
+    if given, is called as ``progress(t, t_end)`` after every segment.
+    ``solver``: ``"sundials"`` (IDA through its C API with compiled callbacks,
+    the default when available), ``"sksundae"`` (``sksundae.ida.IDA``), or
+    ``"auto"``; the environment variable ``HYDRASIM_SOLVER`` sets the default.
     """
     model = circuit if isinstance(circuit, Model) else assemble(circuit)
     circ = model.circuit
@@ -114,68 +227,53 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
         grid[np.abs(grid - b) <= 1e-9 * max(b, dt)] = b
     edges = [0.0] + cuts + [t_end]
 
-    fn = _Residual(model)
     atol = rtol * model.atol_scale
-    opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0",
-                linsolver="dense", jacfn=_Jacobian(model, fn))
-    if len(model.algebraic_idx):
-        opts["algebraic_idx"] = model.algebraic_idx
-    if max_step > 0:
-        opts["max_step"] = max_step
-
+    backend = _backend(solver)(model, rtol, atol, max_step)
     ts, ys, yps = [], [], []         # solution on the output grid
     y = model.y0.copy()
     yp = np.zeros_like(y)
-    nfev = njev = nsteps = 0
     wall0 = _time.perf_counter()
-    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
-        if b - a <= 0:
-            continue
-        fn.t_hold = np.nextafter(b, -math.inf)
-        solver = IDA(fn, calc_init_dt=min(1e-6, 0.01 * (b - a)), **opts)
-        # every internal step is returned (t, y, y'); the output grid is filled
-        # by cubic Hermite interpolation, which costs far less than asking
-        # IDA to stop at each output time
-        try:
-            sol = solver.solve(np.array([a, b]), y, yp)
-        except RuntimeError as exc:          # IDACalcIC and other setup failures
-            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts else None
-            names = _imbalanced(model, a, y, yp, fn)
-            raise SolverError(
-                f"IDA could not start at t = {a:.6g} s: {exc}. No consistent initial values "
-                f"exist: the equations furthest from balance are {', '.join(names)}. A node "
-                "without volume must be able to pass its flow somewhere (is a valve closed "
-                "on it, or a flow source pumping into a dead end?). Results up to "
-                f"t = {a:.6g} s are kept (error.partial).", a, names, partial) from None
-        nfev += sol.nfev
-        njev += sol.njev
-        nsteps += max(len(sol.t) - 1, 0)
-        inner = grid[(grid >= a) & (grid < b)] if k < len(edges) - 2 else \
-            grid[(grid >= a) & (grid <= b)]
-        if len(sol.t):
-            tq = inner[inner <= sol.t[-1]]
-            yq, ypq = hermite(sol.t, np.ascontiguousarray(sol.y), np.ascontiguousarray(sol.yp),
-                              np.ascontiguousarray(tq))
-            ts.append(tq)
-            ys.append(yq)
-            yps.append(ypq)
-        if not sol.success:
-            partial = _result(model, ts, ys, yps, {}, st, t_end) if ts and sum(map(len, ts)) else None
-            t_fail = float(sol.t[-1]) if len(sol.t) else a
-            names = _suspects(model, sol, atol, rtol)
-            raise SolverError(
-                f"IDA failed at t = {t_fail:.6g} s: {sol.message.strip()} "
-                f"(status {sol.status}). States moving most against their tolerance: "
-                f"{', '.join(names)}. Results up to the failure are kept (error.partial).",
-                t_fail, names, partial)
-        y = sol.y[-1].copy()
-        yp = sol.yp[-1].copy()
-        if progress is not None:
-            progress(b, t_end)
+    try:
+        for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+            if b - a <= 0:
+                continue
+            # every internal step is returned (t, y, y'); the output grid is filled by
+            # cubic Hermite interpolation, far cheaper than stopping IDA at each output
+            st_t, st_y, st_yp, fail = backend.segment(
+                a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)))
+            inner = grid[(grid >= a) & (grid < b)] if k < len(edges) - 2 else \
+                grid[(grid >= a) & (grid <= b)]
+            if fail is None or fail.kind == "step":
+                tq = inner[inner <= st_t[-1]]
+                yq, ypq = hermite(st_t, st_y, st_yp, np.ascontiguousarray(tq))
+                ts.append(tq)
+                ys.append(yq)
+                yps.append(ypq)
+            if fail is not None:
+                partial = _result(model, ts, ys, yps, {}, st, t_end) \
+                    if ts and sum(map(len, ts)) else None
+                if fail.kind == "start":
+                    raise SolverError(
+                        f"IDA could not start at t = {a:.6g} s: {fail.message}. No consistent "
+                        f"initial values exist: the equations furthest from balance are "
+                        f"{', '.join(fail.states)}. A node without volume must be able to pass "
+                        "its flow somewhere (is a valve closed on it, or a flow source pumping "
+                        f"into a dead end?). Results up to t = {a:.6g} s are kept "
+                        "(error.partial).", a, fail.states, partial)
+                raise SolverError(
+                    f"IDA failed at t = {fail.t:.6g} s: {fail.message}. States with the "
+                    f"largest error: {', '.join(fail.states)}. Results up to the failure are "
+                    "kept (error.partial).", fail.t, fail.states, partial)
+            y = st_y[-1].copy()
+            yp = st_yp[-1].copy()
+            if progress is not None:
+                progress(b, t_end)
+    finally:
+        backend.close()
     wall = _time.perf_counter() - wall0
-    stats = {"nfev": nfev, "njev": njev, "steps": nsteps, "wall_time": wall,
-             "segments": len(edges) - 1,
-             "n_states": model.n, "rtol": rtol}
+    stats = {"nfev": backend.nfev, "njev": backend.njev, "steps": backend.nsteps,
+             "wall_time": wall, "segments": len(edges) - 1, "n_states": model.n, "rtol": rtol,
+             "solver": backend.name}
     return _result(model, ts, ys, yps, stats, st, t_end)
 
 

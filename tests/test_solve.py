@@ -76,3 +76,20 @@ def test_csv_has_units_in_header_and_provenance(tmp_path):
     np.testing.assert_allclose(data[:, 1], r["vol.p"], rtol=1e-9)
     with pytest.raises(KeyError, match="did you mean"):
         r["vol.pp"]
+
+
+def test_both_solver_paths_agree():
+    """IDA through its C API and through sksundae.ida.IDA take the same steps."""
+    from hydrasim import ida_c
+    from tests.conftest import ROOT
+    if not ida_c.AVAILABLE:
+        pytest.skip("SUNDIALS C libraries of scikit-sundae not found")
+    c = hydrasim.load_circuit(ROOT / "circuits" / "servo_position.yaml")
+    a = hydrasim.simulate(c, solver="sundials")
+    b = hydrasim.simulate(c, solver="sksundae")
+    assert a.stats["solver"] == "sundials" and b.stats["solver"] == "sksundae"
+    assert a.stats["steps"] == b.stats["steps"]
+    np.testing.assert_allclose(a["cyl.x"], b["cyl.x"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a["cyl.p_cap"], b["cyl.p_cap"], rtol=1e-7, atol=10)
+    with pytest.raises(SolverError, match="unknown solver"):
+        hydrasim.simulate(c, solver="euler")

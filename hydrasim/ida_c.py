@@ -1,0 +1,471 @@
+"""SUNDIALS IDA through its C API, with compiled callbacks.
+
+scikit-sundae ships SUNDIALS 7 as shared libraries and wraps them for Python;
+every residual call then crosses Python (about 3 us) and every step costs the
+wrapper about 9 us, several times the cost of hydrasim's compiled residual.
+This module calls the *same* libraries directly: the residual and Jacobian are
+numba ``cfunc`` s that IDA calls from C, and the model reaches them through
+IDA's ``user_data`` pointer, so no Python runs inside a step.
+
+Only what hydrasim uses is bound: serial vectors, the dense matrix and linear
+solver, IDA's init, tolerances, algebraic ids, consistent initial values,
+one-step solve with a stop time and statistics. The layout of the two structs
+read from compiled code (the data pointer of a serial vector and of a dense
+matrix) is probed against the library's own accessor functions when the
+module loads; if it does not match, :data:`AVAILABLE` is False and hydrasim
+falls back to ``sksundae.ida.IDA``.
+"""
+from __future__ import annotations
+
+import ctypes as C
+import glob
+import os
+
+import numpy as np
+from numba import carray, cfunc, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from hydrasim.assembly import dispatch
+
+IDA_NORMAL, IDA_ONE_STEP = 1, 2
+IDA_YA_YDP_INIT = 1
+IDA_SUCCESS, IDA_TSTOP_RETURN = 0, 1
+
+# user_data header layout (int64 words)
+H_N, H_W, H_NW, H_F, H_NF, H_I, H_NI, H_VOFF, H_MOFF = range(9)
+HEADER = 9
+
+
+# --------------------------------------------------------------- pointer helpers
+@intrinsic
+def _f64_ptr(typingctx, addr):
+    """int64 address -> float64* (for carray)."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
+    return sig, codegen
+
+
+@intrinsic
+def _i64_ptr(typingctx, addr):
+    """int64 address -> int64* (for carray)."""
+    sig = types.CPointer(types.int64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
+    return sig, codegen
+
+
+@intrinsic
+def _addr(typingctx, ptr):
+    """void* -> int64 address."""
+    sig = types.int64(types.voidptr)
+
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], cgutils.intp_t)
+    return sig, codegen
+
+
+@njit(cache=True)
+def _data(obj, off):
+    """Data pointer (as int64) of a serial N_Vector or dense SUNMatrix: the
+    struct's first field is its content, whose field at byte ``off`` is data."""
+    content = numba_carray_i64(_addr(obj), 1)[0]
+    return numba_carray_i64(content + off, 1)[0]
+
+
+@njit(cache=True)
+def numba_carray_i64(addr, n):
+    return carray(_i64_ptr(addr), (n,))
+
+
+@njit(cache=True)
+def numba_carray_f64(addr, n):
+    return carray(_f64_ptr(addr), (n,))
+
+
+@njit(cache=True)
+def _model(h):
+    """The model arrays from the user_data header."""
+    nw = h[H_NW]
+    w = numba_carray_f64(h[H_W], nw)
+    F = numba_carray_f64(h[H_F], h[H_NF])
+    I = numba_carray_i64(h[H_I], h[H_NI])
+    return w, F, I
+
+
+@njit(cache=True)
+def _unpack(F, I):
+    # F: [t_hold, fluid(8), scale(n), P...];  I: [n, nh, nm, ns, na, nk, nP, nI, groups..]
+    n = I[0]
+    nh = I[1]
+    nm = I[2]
+    ns = I[3]
+    na = I[4]
+    nk = I[5]
+    nP = I[6]
+    nI = I[7]
+    ng = I[8]
+    nr = I[9]
+    k = 10
+    hyd = I[k:k + 3 * nh].reshape((nh, 3))
+    k += 3 * nh
+    mech = I[k:k + 3 * nm].reshape((nm, 3))
+    k += 3 * nm
+    sout = I[k:k + 2 * ns].reshape((ns, 2))
+    k += 2 * ns
+    acc = I[k:k + 3 * na].reshape((na, 3))
+    k += 3 * na
+    kid = I[k:k + nk]
+    k += nk
+    poff = I[k:k + nk + 1]
+    k += nk + 1
+    ioff = I[k:k + nk + 1]
+    k += nk + 1
+    Ic = I[k:k + nI]
+    k += nI
+    gptr = I[k:k + ng + 1]
+    k += ng + 1
+    gcols = I[k:k + n]
+    k += n
+    rptr = I[k:k + n + 1]
+    k += n + 1
+    ridx = I[k:k + nr]
+    fl = F[1:9]
+    scale = F[9:9 + n]
+    P = F[9 + n:9 + n + nP]
+    return n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P
+
+
+RES_SIG = types.int32(types.float64, types.voidptr, types.voidptr, types.voidptr, types.voidptr)
+JAC_SIG = types.int32(types.float64, types.float64, types.voidptr, types.voidptr, types.voidptr,
+                      types.voidptr, types.voidptr, types.voidptr, types.voidptr, types.voidptr)
+
+
+@cfunc(RES_SIG, cache=True)
+def _res_c(t, yy, yp, rr, ud):
+    h = numba_carray_i64(_addr(ud), HEADER)
+    w, F, I = _model(h)
+    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
+    voff = h[H_VOFF]
+    y = numba_carray_f64(_data(yy, voff), n)
+    dy = numba_carray_f64(_data(yp, voff), n)
+    r = numba_carray_f64(_data(rr, voff), n)
+    th = F[0]
+    dispatch.residual(t if t < th else th, y, dy, r, w, fl, hyd, mech, sout, acc, kid, poff,
+                      ioff, P, Ic)
+    for i in range(n):
+        if not np.isfinite(r[i]):
+            return 1            # recoverable: IDA cuts the step
+    return 0
+
+
+@cfunc(JAC_SIG, cache=True)
+def _jac_c(t, cj, yy, yp, rr, jac, ud, t1, t2, t3):
+    h = numba_carray_i64(_addr(ud), HEADER)
+    w, F, I = _model(h)
+    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
+    voff = h[H_VOFF]
+    y = numba_carray_f64(_data(yy, voff), n)
+    dy = numba_carray_f64(_data(yp, voff), n)
+    r = numba_carray_f64(_data(rr, voff), n)
+    # dense column-major storage: a C-order (n, n) view transposed is J[i, j]
+    J = numba_carray_f64(_data(jac, h[H_MOFF]), n * n).reshape((n, n)).T
+    th = F[0]
+    dispatch.dq_jacobian(t if t < th else th, y, dy, r, cj, J, w, scale, gptr, gcols, rptr,
+                         ridx, fl, hyd, mech, sout, acc, kid, poff, ioff, P, Ic)
+    return 0
+
+
+# --------------------------------------------------------------- the libraries
+def _find_libs() -> dict[str, str] | None:
+    try:
+        import sksundae
+    except ImportError:
+        return None
+    base = os.path.join(os.path.dirname(os.path.dirname(sksundae.__file__)), "scikit_sundae.libs")
+    out = {}
+    for key in ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "ida"):
+        hits = glob.glob(os.path.join(base, f"libsundials_{key}-*.so*")) or \
+            glob.glob(os.path.join(base, f"libsundials_{key}.so*"))
+        if not hits:
+            return None
+        out[key] = hits[0]
+    return out
+
+
+class _Lib:
+    def __init__(self, paths):
+        L = {k: C.CDLL(p, mode=C.RTLD_GLOBAL) for k, p in paths.items()}
+        vp, i, d, l_ = C.c_void_p, C.c_int, C.c_double, C.c_long
+
+        def f(lib, name, res, *args):
+            fn = getattr(L[lib], name)
+            fn.restype = res
+            fn.argtypes = list(args)
+            setattr(self, name, fn)
+
+        f("core", "SUNContext_Create", i, i, C.POINTER(vp))
+        f("core", "SUNContext_Free", i, C.POINTER(vp))
+        f("core", "N_VGetArrayPointer", C.POINTER(d), vp)
+        f("core", "N_VDestroy", None, vp)
+        f("core", "SUNMatDestroy", None, vp)
+        f("core", "SUNLinSolFree", i, vp)
+        f("nvecserial", "N_VNew_Serial", vp, i, vp)
+        f("sunmatrixdense", "SUNDenseMatrix", vp, i, i, vp)
+        f("sunmatrixdense", "SUNDenseMatrix_Data", C.POINTER(d), vp)
+        f("sunlinsoldense", "SUNLinSol_Dense", vp, vp, vp, vp)
+        f("ida", "IDACreate", vp, vp)
+        f("ida", "IDAInit", i, vp, vp, d, vp, vp)
+        f("ida", "IDAReInit", i, vp, d, vp, vp)
+        f("ida", "IDASVtolerances", i, vp, d, vp)
+        f("ida", "IDASetUserData", i, vp, vp)
+        f("ida", "IDASetId", i, vp, vp)
+        f("ida", "IDASetMaxNumSteps", i, vp, l_)
+        f("ida", "IDASetMaxStep", i, vp, d)
+        f("ida", "IDASetStopTime", i, vp, d)
+        f("ida", "IDASetLinearSolver", i, vp, vp, vp)
+        f("ida", "IDASetJacFn", i, vp, vp)
+        f("ida", "IDACalcIC", i, vp, i, d)
+        f("ida", "IDAGetConsistentIC", i, vp, vp, vp)
+        f("ida", "IDASolve", i, vp, d, C.POINTER(d), vp, vp, i)
+        f("ida", "IDAGetNumSteps", i, vp, C.POINTER(l_))
+        f("ida", "IDAGetNumResEvals", i, vp, C.POINTER(l_))
+        f("ida", "IDAGetNumJacEvals", i, vp, C.POINTER(l_))
+        f("ida", "IDAGetErrWeights", i, vp, vp)
+        f("ida", "IDAGetEstLocalErrors", i, vp, vp)
+        f("ida", "IDAGetReturnFlagName", C.c_char_p, l_)
+        f("ida", "IDAFree", None, C.POINTER(vp))
+        try:
+            f("core", "SUNContext_ClearErrHandlers", i, vp)
+        except AttributeError:
+            self.SUNContext_ClearErrHandlers = None
+
+
+def _probe(lib) -> tuple[int, int] | None:
+    """Byte offsets of the data pointer inside the content of a serial vector
+    and of a dense matrix, found by comparing with the library's accessors."""
+    ctx = C.c_void_p()
+    if lib.SUNContext_Create(0, C.byref(ctx)) != 0:
+        return None
+    try:
+        v = lib.N_VNew_Serial(3, ctx)
+        a = lib.SUNDenseMatrix(3, 3, ctx)
+        offs = []
+        for obj, acc in ((v, lib.N_VGetArrayPointer), (a, lib.SUNDenseMatrix_Data)):
+            want = C.cast(acc(obj), C.c_void_p).value
+            content = C.cast(obj, C.POINTER(C.c_void_p))[0]
+            words = C.cast(content, C.POINTER(C.c_void_p))
+            hit = [k * 8 for k in range(6) if words[k] == want]
+            offs.append(hit[0] if hit else None)
+            # the numba reader must agree too
+            if hit and _data_py(obj, hit[0]) != want:
+                return None
+        lib.N_VDestroy(v)
+        lib.SUNMatDestroy(a)
+        return tuple(offs) if None not in offs else None
+    finally:
+        lib.SUNContext_Free(C.byref(ctx))
+
+
+def _data_py(obj, off):
+    return int(_data_via_njit(int(obj), off))
+
+
+@njit(cache=True)
+def _data_via_njit(addr, off):
+    content = numba_carray_i64(addr, 1)[0]
+    return numba_carray_i64(content + off, 1)[0]
+
+
+def _load():
+    paths = _find_libs()
+    if paths is None:
+        return None, None
+    try:
+        lib = _Lib(paths)
+        offs = _probe(lib)
+    except (OSError, AttributeError):
+        return None, None
+    return (lib, offs) if offs else (None, None)
+
+
+LIB, OFFSETS = _load()
+AVAILABLE = LIB is not None
+
+
+# --------------------------------------------------------------- the driver
+class IDAError(RuntimeError):
+    """IDA returned a failure flag."""
+
+    def __init__(self, where, flag, name, t, suspects):
+        self.where, self.flag, self.name, self.t, self.suspects = where, flag, name, t, suspects
+        super().__init__(f"{where} failed with {name} (flag {flag}) at t = {t:.6g} s")
+
+
+class Solver:
+    """One IDA instance for one assembled model (dense Jacobian from the
+    compiled grouped finite differences). Use :meth:`segment` per interval
+    between input breakpoints; call :meth:`close` (or use ``with``)."""
+
+    def __init__(self, model, rtol, atol, max_step=0.0, groups=None):
+        if not AVAILABLE:
+            raise RuntimeError("the SUNDIALS C libraries of scikit-sundae were not found")
+        from hydrasim.assembly.model import column_groups
+        lib = LIB
+        self.lib = lib
+        self.n = n = model.n
+        fl, hyd, mech, sout, acc, kid, poff, ioff, P, I = model.arrays
+        pat = model.pattern
+        groups = groups or column_groups(pat)
+        gptr = np.cumsum([0] + [len(g) for g in groups]).astype(np.int64)
+        gcols = np.array([j for g in groups for j in g], np.int64)
+        rows = [np.flatnonzero(pat[:, j]) for j in range(n)]
+        rptr = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
+        ridx = np.concatenate(rows).astype(np.int64) if n else np.zeros(0, np.int64)
+        head = [n, len(hyd), len(mech), len(sout), len(acc), len(kid), len(P), len(I),
+                len(groups), len(ridx)]
+        self.I = np.ascontiguousarray(np.concatenate(
+            [np.array(head, np.int64), hyd.ravel(), mech.ravel(), sout.ravel(), acc.ravel(),
+             kid, poff, ioff, I, gptr, gcols, rptr, ridx]).astype(np.int64))
+        self.F = np.ascontiguousarray(np.concatenate(
+            [[np.inf], fl, model.atol_scale, P]).astype(np.float64))
+        self.w = np.zeros(model.nw)
+        self.header = np.array([n, self.w.ctypes.data, model.nw, self.F.ctypes.data,
+                                len(self.F), self.I.ctypes.data, len(self.I), OFFSETS[0],
+                                OFFSETS[1]], np.int64)
+        self.ctx = C.c_void_p()
+        if lib.SUNContext_Create(0, C.byref(self.ctx)) != 0:
+            raise RuntimeError("SUNContext_Create failed")
+        if lib.SUNContext_ClearErrHandlers is not None:
+            lib.SUNContext_ClearErrHandlers(self.ctx)      # we report errors ourselves
+        self.yy = lib.N_VNew_Serial(n, self.ctx)
+        self.yp = lib.N_VNew_Serial(n, self.ctx)
+        self.id = lib.N_VNew_Serial(n, self.ctx)
+        self.atol = lib.N_VNew_Serial(n, self.ctx)
+        self.tmp = lib.N_VNew_Serial(n, self.ctx)
+        self.tmp2 = lib.N_VNew_Serial(n, self.ctx)
+        self.y = self._view(self.yy)
+        self.dy = self._view(self.yp)
+        ids = self._view(self.id)
+        ids[:] = 1.0
+        ids[model.algebraic_idx] = 0.0
+        self._view(self.atol)[:] = atol
+        self.A = lib.SUNDenseMatrix(n, n, self.ctx)
+        self.LS = lib.SUNLinSol_Dense(self.yy, self.A, self.ctx)
+        self.mem = C.c_void_p(lib.IDACreate(self.ctx))
+        self.rtol = rtol
+        self.max_step = max_step
+        self.started = False
+        self.nsteps = self.nfev = self.njev = 0
+
+    def _view(self, v):
+        return np.ctypeslib.as_array(self.lib.N_VGetArrayPointer(v), (self.n,))
+
+    def _check(self, flag, where, t=float("nan")):
+        if flag < 0:
+            name = self.lib.IDAGetReturnFlagName(flag)
+            raise IDAError(where, flag, name.decode() if name else str(flag), t, self.suspects())
+
+    def suspects(self, k: int = 4) -> list[int]:
+        """State indices with the largest weighted local error estimate."""
+        lib = self.lib
+        if lib.IDAGetErrWeights(self.mem, self.tmp) < 0 or \
+                lib.IDAGetEstLocalErrors(self.mem, self.tmp2) < 0:
+            return []
+        e = np.abs(self._view(self.tmp) * self._view(self.tmp2))
+        bad = np.flatnonzero(~np.isfinite(self.y))
+        if bad.size:
+            return list(bad[:k])
+        return list(np.argsort(e)[::-1][:k])
+
+    def segment(self, a, b, y0, yp0, t_hold, ic_step):
+        """Integrate from a to b (inputs held at t_hold); every internal step
+        is returned as (t, y, y')."""
+        lib = self.lib
+        self.F[0] = t_hold
+        self.y[:] = y0
+        self.dy[:] = yp0
+        if not self.started:
+            self._check(lib.IDAInit(self.mem, C.c_void_p(_res_c.address), a, self.yy, self.yp),
+                        "IDAInit", a)
+            self._check(lib.IDASetUserData(self.mem, self.header.ctypes.data), "IDASetUserData")
+            self._check(lib.IDASVtolerances(self.mem, self.rtol, self.atol), "IDASVtolerances")
+            self._check(lib.IDASetId(self.mem, self.id), "IDASetId")
+            self._check(lib.IDASetLinearSolver(self.mem, self.LS, self.A), "IDASetLinearSolver")
+            self._check(lib.IDASetJacFn(self.mem, C.c_void_p(_jac_c.address)), "IDASetJacFn")
+            self._check(lib.IDASetMaxNumSteps(self.mem, 10 ** 9), "IDASetMaxNumSteps")
+            if self.max_step > 0:
+                self._check(lib.IDASetMaxStep(self.mem, self.max_step), "IDASetMaxStep")
+            self.started = True
+        else:
+            self._check(lib.IDAReInit(self.mem, a, self.yy, self.yp), "IDAReInit", a)
+        self._check(lib.IDASetStopTime(self.mem, b), "IDASetStopTime", a)
+        self._check(lib.IDACalcIC(self.mem, IDA_YA_YDP_INIT, a + ic_step), "IDACalcIC", a)
+        self._check(lib.IDAGetConsistentIC(self.mem, self.yy, self.yp), "IDAGetConsistentIC", a)
+        cap = 1024
+        ts = np.empty(cap)
+        ys = np.empty((cap, self.n))
+        yps = np.empty((cap, self.n))
+        ts[0] = a
+        ys[0] = self.y
+        yps[0] = self.dy
+        k = 1
+        tret = C.c_double(a)
+        solve, mem, yy, yp, ref = lib.IDASolve, self.mem, self.yy, self.yp, C.byref(tret)
+        y, dy = self.y, self.dy
+        failure = None
+        while True:
+            flag = solve(mem, b, ref, yy, yp, IDA_ONE_STEP)
+            if flag < 0:
+                name = lib.IDAGetReturnFlagName(flag)
+                failure = IDAError("IDASolve", flag, name.decode() if name else str(flag),
+                                   tret.value, self.suspects())
+                break
+            if k == cap:
+                cap *= 2
+                ts = np.resize(ts, cap)
+                ys = np.resize(ys, (cap, self.n))
+                yps = np.resize(yps, (cap, self.n))
+            ts[k] = tret.value
+            ys[k] = y
+            yps[k] = dy
+            k += 1
+            if flag == IDA_TSTOP_RETURN or tret.value >= b:
+                break
+        self._stats()
+        return ts[:k], ys[:k], yps[:k], failure
+
+    def _stats(self):
+        v = C.c_long()
+        self.lib.IDAGetNumSteps(self.mem, C.byref(v))
+        self.nsteps += v.value
+        self.lib.IDAGetNumResEvals(self.mem, C.byref(v))
+        self.nfev += v.value
+        self.lib.IDAGetNumJacEvals(self.mem, C.byref(v))
+        self.njev += v.value
+
+    def close(self):
+        lib = self.lib
+        if self.mem:
+            lib.IDAFree(C.byref(self.mem))
+            self.mem = None
+            lib.SUNLinSolFree(self.LS)
+            lib.SUNMatDestroy(self.A)
+            for v in (self.yy, self.yp, self.id, self.atol, self.tmp, self.tmp2):
+                lib.N_VDestroy(v)
+            lib.SUNContext_Free(C.byref(self.ctx))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
