@@ -38,42 +38,28 @@ HEADER = 9
 
 
 # --------------------------------------------------------------- pointer helpers
-@intrinsic
-def _f64_ptr(typingctx, addr):
-    """int64 address -> float64* (for carray)."""
-    sig = types.CPointer(types.float64)(types.int64)
+def _pointer_intrinsic(dtype):
+    """An intrinsic turning an int64 address into a ``dtype*`` (for carray)."""
+    ptr = types.CPointer(dtype)
 
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
-    return sig, codegen
+    @intrinsic
+    def as_ptr(typingctx, addr):
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(ptr))
+        return ptr(types.int64), codegen
+    return as_ptr
 
 
-@intrinsic
-def _i64_ptr(typingctx, addr):
-    """int64 address -> int64* (for carray)."""
-    sig = types.CPointer(types.int64)(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
-    return sig, codegen
+_f64_ptr = _pointer_intrinsic(types.float64)
+_i64_ptr = _pointer_intrinsic(types.int64)
 
 
 @intrinsic
 def _addr(typingctx, ptr):
     """void* -> int64 address."""
-    sig = types.int64(types.voidptr)
-
     def codegen(context, builder, signature, args):
         return builder.ptrtoint(args[0], cgutils.intp_t)
-    return sig, codegen
-
-
-@njit(cache=True)
-def _data(obj, off):
-    """Data pointer (as int64) of a serial N_Vector or dense SUNMatrix: the
-    struct's first field is its content, whose field at byte ``off`` is data."""
-    content = numba_carray_i64(_addr(obj), 1)[0]
-    return numba_carray_i64(content + off, 1)[0]
+    return types.int64(types.voidptr), codegen
 
 
 @njit(cache=True)
@@ -84,6 +70,15 @@ def numba_carray_i64(addr, n):
 @njit(cache=True)
 def numba_carray_f64(addr, n):
     return carray(_f64_ptr(addr), (n,))
+
+
+@njit(cache=True)
+def _data(addr, off):
+    """Data pointer (int64) of the serial N_Vector or dense SUNMatrix at
+    ``addr``: the struct's first field is its content, whose field at byte
+    ``off`` is the data pointer."""
+    content = numba_carray_i64(addr, 1)[0]
+    return numba_carray_i64(content + off, 1)[0]
 
 
 @njit(cache=True)
@@ -144,15 +139,20 @@ JAC_SIG = types.int32(types.float64, types.float64, types.voidptr, types.voidptr
                       types.voidptr, types.voidptr, types.voidptr, types.voidptr, types.voidptr)
 
 
+@njit(cache=True)
+def _vectors(h, n, yy, yp, rr):
+    voff = h[H_VOFF]
+    return (numba_carray_f64(_data(_addr(yy), voff), n),
+            numba_carray_f64(_data(_addr(yp), voff), n),
+            numba_carray_f64(_data(_addr(rr), voff), n))
+
+
 @cfunc(RES_SIG, cache=True)
 def _res_c(t, yy, yp, rr, ud):
     h = numba_carray_i64(_addr(ud), HEADER)
     w, F, I = _model(h)
     n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
-    voff = h[H_VOFF]
-    y = numba_carray_f64(_data(yy, voff), n)
-    dy = numba_carray_f64(_data(yp, voff), n)
-    r = numba_carray_f64(_data(rr, voff), n)
+    y, dy, r = _vectors(h, n, yy, yp, rr)
     th = F[0]
     dispatch.residual(t if t < th else th, y, dy, r, w, fl, hyd, mech, sout, acc, kid, poff,
                       ioff, P, Ic)
@@ -167,12 +167,9 @@ def _jac_c(t, cj, yy, yp, rr, jac, ud, t1, t2, t3):
     h = numba_carray_i64(_addr(ud), HEADER)
     w, F, I = _model(h)
     n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
-    voff = h[H_VOFF]
-    y = numba_carray_f64(_data(yy, voff), n)
-    dy = numba_carray_f64(_data(yp, voff), n)
-    r = numba_carray_f64(_data(rr, voff), n)
+    y, dy, r = _vectors(h, n, yy, yp, rr)
     # dense column-major storage: a C-order (n, n) view transposed is J[i, j]
-    J = numba_carray_f64(_data(jac, h[H_MOFF]), n * n).reshape((n, n)).T
+    J = numba_carray_f64(_data(_addr(jac), h[H_MOFF]), n * n).reshape((n, n)).T
     th = F[0]
     dispatch.dq_jacobian(t if t < th else th, y, dy, r, cj, J, w, scale, gptr, gcols, rptr,
                          ridx, fl, hyd, mech, sout, acc, kid, poff, ioff, P, Ic)
@@ -261,23 +258,13 @@ def _probe(lib) -> tuple[int, int] | None:
             hit = [k * 8 for k in range(6) if words[k] == want]
             offs.append(hit[0] if hit else None)
             # the numba reader must agree too
-            if hit and _data_py(obj, hit[0]) != want:
+            if hit and int(_data(int(obj), hit[0])) != want:
                 return None
         lib.N_VDestroy(v)
         lib.SUNMatDestroy(a)
         return tuple(offs) if None not in offs else None
     finally:
         lib.SUNContext_Free(C.byref(ctx))
-
-
-def _data_py(obj, off):
-    return int(_data_via_njit(int(obj), off))
-
-
-@njit(cache=True)
-def _data_via_njit(addr, off):
-    content = numba_carray_i64(addr, 1)[0]
-    return numba_carray_i64(content + off, 1)[0]
 
 
 def _load():
