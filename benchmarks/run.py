@@ -41,6 +41,7 @@ PEERS = [
     ("open_centre", 13.75e-3, 38e-3, ["speed1.out", "pump_volume.p"]),
     ("relief_valve", 0.23e-3, 10e-3, ["volume.p"]),
     ("cylinder_q_endstop_test", 2.47e-3, 15e-3, ["position.out", "piston.p_cap"]),
+    ("cylinder_q_test", 6.08e-3, 26e-3, ["D_x.out", "A_cyl.p_cap"]),
 ]
 
 

@@ -9,7 +9,8 @@ import hydrasim
 from hydrasim import peer
 from tests.conftest import ROOT, shared
 
-CASES = ["relief_valve", "position_servo", "open_centre", "cylinder_q_endstop_test"]
+CASES = ["relief_valve", "position_servo", "open_centre", "cylinder_q_endstop_test",
+         "cylinder_q_test"]
 
 # Figures whose checker value is not the documented Hopsan value: the reference
 # trace is clamped at exactly the level, so the checker's "first sample strictly

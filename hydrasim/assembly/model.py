@@ -306,7 +306,33 @@ def assemble(circuit: Circuit) -> Model:
                   np.array(scale, float), np.array(y0, float), nw, outputs, infos, order,
                   arrays, bps)
     model.pattern = _pattern(len(names), infos, reads, writes)
+    _structural_check(model, errs, circuit)
     return model
+
+
+def _structural_check(model: Model, errs: Collector, circuit: Circuit) -> None:
+    """Equations and unknowns must pair up: a perfect matching of the
+    bipartite graph (equation i, state j) over the structural pattern of
+    dF/dy + c dF/dy'. An unmatched state appears in no equation that is not
+    already needed for another state."""
+    n = model.n
+    if n == 0:
+        errs.add("the circuit has no states: nothing to integrate (add a volume, a mass "
+                 "or a component with dynamics)")
+        errs.raise_if_any(f"circuit {circuit.name!r} is not well posed")
+        return
+    g = nx.Graph()
+    eqs = [("eq", i) for i in range(n)]
+    g.add_nodes_from(eqs, bipartite=0)
+    g.add_nodes_from((("var", j) for j in range(n)), bipartite=1)
+    rows, cols = np.nonzero(model.pattern)
+    g.add_edges_from((("eq", int(i)), ("var", int(j))) for i, j in zip(rows, cols))
+    match = nx.bipartite.hopcroft_karp_matching(g, top_nodes=eqs)
+    free = [j for j in range(n) if ("var", j) not in match]
+    for j in free:
+        errs.add(f"state {model.state_names[j]} is not determined by any equation "
+                 f"({n} equations for {n} unknowns, but no one-to-one pairing exists)")
+    errs.raise_if_any(f"circuit {circuit.name!r} is not well posed")
 
 
 def _node_states(info: NodeInfo) -> list[int]:
@@ -330,7 +356,8 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
                 if i is not None:
                     st = _node_states(infos[i])
                     r.update(st)
-                    wr.update(st)
+                    if c.acts_on_ports:
+                        wr.update(st)
             elif p.kind == SIGNAL_IN:
                 src = src_of.get((cname, p.name))
                 if src is None:
@@ -354,8 +381,16 @@ def _pattern(n, infos, reads, writes) -> np.ndarray:
     pat = np.zeros((n, n), bool)
     for info in infos:
         st = _node_states(info)
-        for i in st:
-            pat[i, st] = True
+        if not st:
+            continue
+        if info.node.kind == HYDRAULIC:
+            if info.kind == CAPACITIVE:            # C(p) dp/dt
+                pat[st[0], st[0]] = True
+        else:
+            x, v = st
+            pat[x, x] = pat[x, v] = True            # dx/dt - v
+            if info.kind == CAPACITIVE:             # m dv/dt
+                pat[v, v] = True
     for cname, wr in writes.items():
         r = sorted(reads[cname])
         for i in wr:

@@ -122,6 +122,8 @@ class Component:
     #: output (and integrated into its first state, if it has states) after
     #: every other component has added its flow: for boundaries
     node_flow: ClassVar[str | None] = None
+    #: False for components that only read their physical ports (sensors, plugs)
+    acts_on_ports: ClassVar[bool] = True
     #: signal outputs that are just a state (no direct feedthrough): filled
     #: before any kernel runs, so they never form an algebraic loop
     state_outputs: ClassVar[dict[str, str]] = {}

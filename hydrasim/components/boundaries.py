@@ -119,6 +119,7 @@ class Plug(Component):
     """
     type_name = "plug"
     ports = (Port("port", HYDRAULIC),)
+    acts_on_ports = False
     kernel = plug_kernel
 
     def pack(self, fluid):

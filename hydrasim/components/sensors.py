@@ -14,6 +14,7 @@ def sensor_kernel(t, y, yp, res, w, P, I):
 
 class _Sensor(Component):
     kernel = sensor_kernel
+    acts_on_ports = False
     slot = 0
     params = (Param("gain", "1", 1.0, "sensor gain"), Param("offset", "any", 0.0, "offset"))
 

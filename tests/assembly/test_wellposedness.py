@@ -131,3 +131,26 @@ connections:
     assert m.state_names == ["supply.p", "o1.B.p", "tank.volume"]
     assert list(m.algebraic_idx) == [1]
     assert m.pattern[1, 0] and m.pattern[1, 1] and not m.pattern[0, 2]
+
+
+def test_circuit_without_states_and_undetermined_state():
+    msg = faults("""\
+components:
+  t1: {type: pressure_source}
+  t2: {type: pressure_source, pressure: 1 MPa}
+  o: {type: orifice, area: 1 mm^2}
+connections:
+  - [t1.port, o.A]
+  - [o.B, t2.port]
+""")
+    assert "no states" in msg
+    # a body without mass that nothing pushes: its velocity is in no equation
+    msg = faults("""\
+components:
+  s: {type: position_sensor}
+  g: {type: gain}
+connections:
+  - [s.port, s.port]
+  - [s.out, g.in]
+""")
+    assert "is not determined by any equation" in msg and "s.port.v" in msg
