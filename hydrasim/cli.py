@@ -55,7 +55,7 @@ def cmd_simulate(args) -> int:
     result.to_csv(out, names)
     st = result.stats
     print(f"{circuit.name}: {result.t[-1]:g} s simulated in {wall:.3f} s wall "
-          f"({result.t[-1] / wall:.0f}x real time), {st['n_states']} states, "
+          f"({result.t[-1] / wall:.3g}x real time), {st['n_states']} states, "
           f"{st['nfev']} residual calls")
     print(f"wrote {len(names or result.names)} traces x {len(result.t)} samples to {out}")
     return 0

@@ -75,6 +75,7 @@ def warm_up(model: Model) -> float:
     """Load the compiled residual, Jacobian and observer (compiling them the
     first time after an install); returns the seconds it took."""
     t0 = _time.perf_counter()
+    from hydrasim import ida_c    # noqa: F401  (loads or compiles the C callbacks)
     fn = _Residual(model)
     y = model.y0.copy()
     yp = np.zeros(model.n)
@@ -82,6 +83,7 @@ def warm_up(model: Model) -> float:
     fn(0.0, y, yp, res)
     _Jacobian(model, fn)(0.0, y, yp, res, 1.0, np.zeros((model.n, model.n)))
     model.observe(np.zeros(1), y[None, :], yp[None, :])
+    hermite(np.zeros(1), y[None, :], yp[None, :], np.zeros(1))
     return _time.perf_counter() - t0
 
 

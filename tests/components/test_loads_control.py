@@ -35,13 +35,15 @@ def test_mass_under_gravity_and_force_source_signal():
           m: {type: mass, mass: 10 kg, gravity: -9.81}
           f: {type: force_source}
           fs: {type: ramp, initial: 0, final: 200 N, t_start: 0, t_end: 0.5}
+          vs: {type: velocity_sensor}
         connections:
-          - [m.port, f.port]
+          - [m.port, f.port, vs.port]
           - [fs.out, f.f_set]
     """)
     # a = (400 t - 98.1) / 10  ->  v = 20 t^2 - 9.81 t
     t = r.t
     np.testing.assert_allclose(r["m.v"], 20 * t ** 2 - 9.81 * t, atol=1e-6)
+    np.testing.assert_allclose(r["vs.out"], r["m.v"], rtol=0, atol=1e-15)
 
 
 def test_motor_with_inertia_and_load_torque():
@@ -80,6 +82,8 @@ def test_motor_with_inertia_and_load_torque():
     ("table", "time: [0, 0.5, 1], value: [0, 2 MPa, 1 MPa]",
      lambda t: np.interp(t, [0, 0.5, 1], [0, 2e6, 1e6])),
     ("constant", "value: 34.3 MPa", lambda t: 34.3e6 + 0 * t),
+    ("pulse", "base: 1, amplitude: 2, t_start: 0.25, t_end: 0.5",
+     lambda t: np.where((t >= 0.25) & (t < 0.5), 3.0, 1.0)),
 ])
 def test_signal_sources_and_integrator(kind, params, fn):
     r = run(f"""
@@ -93,7 +97,10 @@ def test_signal_sources_and_integrator(kind, params, fn):
     """)
     np.testing.assert_allclose(r["src.out"], fn(r.t), rtol=1e-9, atol=1e-9 * max(1, abs(fn(r.t)).max()))
     np.testing.assert_allclose(r["g.out"], 2 * fn(r.t) + 1, rtol=1e-9, atol=1e-6)
-    integral = np.concatenate(([0], np.cumsum(np.diff(r.t) * 0.5 * (fn(r.t)[1:] + fn(r.t)[:-1]))))
+    if kind == "pulse":     # exact: the trapezoid rule would smear the jumps
+        integral = r.t + 2 * np.clip(r.t - 0.25, 0, 0.25)
+    else:
+        integral = np.concatenate(([0], np.cumsum(np.diff(r.t) * 0.5 * (fn(r.t)[1:] + fn(r.t)[:-1]))))
     scale = max(1.0, abs(integral).max())
     np.testing.assert_allclose(r["i.out"], integral, atol=1e-4 * scale)
 
