@@ -8,7 +8,11 @@ Public API::
     result["cyl.x"]          # piston position [m]
     result.to_csv("out.csv")  # header names carry units
 """
-from importlib.metadata import PackageNotFoundError, version as _version
+import time as _time
+
+IMPORT_STARTED = _time.perf_counter()
+
+from importlib.metadata import PackageNotFoundError, version as _version  # noqa: E402
 
 try:
     __version__ = _version("hydrasim")
@@ -23,3 +27,5 @@ from hydrasim.result import Result  # noqa: E402
 
 __all__ = ["HydrasimError", "SolverError", "load_circuit", "loads_circuit",
            "simulate", "Result", "__version__"]
+
+IMPORT_SECONDS = _time.perf_counter() - IMPORT_STARTED

@@ -61,6 +61,45 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    t0 = time.perf_counter()
+    import hydrasim
+    from hydrasim import compare, report
+    from hydrasim.assembly import assemble
+    from hydrasim.fielddata import read_log
+    from hydrasim.solve import warm_up
+    t_import = hydrasim.IMPORT_SECONDS + (time.perf_counter() - t0)
+    circuit = hydrasim.load_circuit(args.circuit)
+    log = read_log(args.log)
+    phases = []
+    for p in args.phase or []:
+        try:
+            name, a, b = p.split(":")
+            phases.append((name, float(a), float(b)))
+        except ValueError:
+            raise HydrasimError(f"--phase {p!r}: expected NAME:START:END in seconds, "
+                                "e.g. dig:2.5:8") from None
+    t1 = time.perf_counter()
+    jit = warm_up(assemble(circuit))
+    t_jit = time.perf_counter() - t1
+    cmp = compare.compare(circuit, log, progress=_progress_printer(), solver=args.solver,
+                          extra_phases=phases)
+    t2 = time.perf_counter()
+    print(f"{circuit.name} vs {log.name} ({len(log.t)} samples, {log.duration:g} s)\n")
+    print(report.table(cmp))
+    for n in cmp.notes:
+        print(f"note: {n}")
+    out = args.output or f"report_{log.name}"
+    files = report.write(cmp, out, args.circuit, [args.circuit, args.log],
+                         (circuit.channels or {}).get("groups"))
+    t_report = time.perf_counter() - t2
+    print(f"\nwrote {len(files)} files to {out}/ (report.md, metrics.csv, plots)")
+    print(f"time: import {t_import:.2f} s, kernels {max(jit, t_jit):.2f} s, "
+          f"solve {cmp.timing['solve']:.2f} s, report {t_report:.2f} s, "
+          f"total {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
 def cmd_validate(args) -> int:
     import hydrasim
     from hydrasim.assembly import assemble
@@ -107,6 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", help="CSV file to write (default: CIRCUIT.csv here)")
     s.add_argument("--traces", help="comma-separated trace names to write (default: all)")
     s.set_defaults(func=cmd_simulate)
+    c = sub.add_parser("compare", help="drive a circuit with a field log and compare traces")
+    c.add_argument("circuit", help="circuit YAML file with a 'channels:' map")
+    c.add_argument("log", help="field log CSV ('signal [unit]' headers; NAME.meta.yaml beside)")
+    c.add_argument("-o", "--output", help="report folder (default: report_LOGNAME)")
+    c.add_argument("--phase", action="append", metavar="NAME:START:END",
+                   help="extra phase for per-phase metrics, in seconds (repeatable)")
+    c.add_argument("--solver", choices=("auto", "sundials", "sksundae"), default=None)
+    c.set_defaults(func=cmd_compare)
     v = sub.add_parser("validate", help="load a circuit and check that it is well posed")
     v.add_argument("circuit")
     v.set_defaults(func=cmd_validate)

@@ -186,8 +186,21 @@ class Table(Component):
                              f"after {t[i]:g} s)")]
         return []
 
+    @classmethod
+    def from_arrays(cls, name: str, time, value) -> "Table":
+        """A table from arrays already in SI (e.g. a column of a field log)."""
+        comp = cls.__new__(cls)
+        comp.name = name
+        comp.raw = {}
+        comp.values = {"time": np.ascontiguousarray(time, float),
+                       "value": np.ascontiguousarray(value, float)}
+        faults = comp.validate()
+        if faults:
+            raise ValueError(faults[0][1])
+        return comp
+
     def pack(self, fluid):
-        return [float(self["time"].size)] + list(self["time"]) + list(self["value"])
+        return np.concatenate(([float(self["time"].size)], self["time"], self["value"]))
 
 
 @njit(cache=True)
