@@ -273,6 +273,9 @@ def _add_component(circuit: Circuit, name, spec, comps: LDict, errs: Collector) 
     comp.values = {}
     comp.raw = dict(values)
     faults = comp.set_values(values)
+    if not faults:
+        base = os.path.dirname(os.path.abspath(circuit.source)) if circuit.source else None
+        faults = comp.bind(base)
     for key, msg in faults:
         kl, kc = spec.key_pos.get(key, (line, col))
         hint = None

@@ -14,6 +14,7 @@ from hydrasim.components.boundaries import (flow_source_kernel, plug_kernel,
 from hydrasim.components.control import gain_kernel, integrator_kernel, pid_kernel, sum_kernel
 from hydrasim.components.cylinders import cylinder_kernel
 from hydrasim.components.lines import hose_kernel, volume_kernel
+from hydrasim.components.linkages import linkage_dynamics_kernel, linkage_pose_kernel
 from hydrasim.components.loads import (force_source_kernel, mass_kernel,
                                        rotational_friction_kernel, spring_damper_kernel)
 from hydrasim.components.pumps import fixed_motor_kernel, fixed_pump_kernel
@@ -35,7 +36,7 @@ KERNELS = (
     pid_kernel, gain_kernel, sum_kernel, integrator_kernel,
     sensor_kernel,
     constant_kernel, step_kernel, ramp_kernel, sine_kernel, chirp_kernel, table_kernel,
-    plug_kernel, pulse_kernel,
+    plug_kernel, pulse_kernel, linkage_pose_kernel, linkage_dynamics_kernel,
 )
 
 
@@ -112,6 +113,10 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I):
             plug_kernel(t, y, yp, res, w, p, i)
         elif c == 29:
             pulse_kernel(t, y, yp, res, w, p, i)
+        elif c == 30:
+            linkage_pose_kernel(t, y, yp, res, w, p, i)
+        elif c == 31:
+            linkage_dynamics_kernel(t, y, yp, res, w, p, i)
 
 
 # node kinds

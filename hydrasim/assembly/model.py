@@ -277,9 +277,12 @@ def assemble(circuit: Circuit) -> Model:
     errs.raise_if_any(f"circuit {circuit.name!r} is not well posed")
 
     kid, poff, ioff, P, I = [], [0], [0], [], []
-    for cname in order:
+    rows = [(cname, type(comps[cname]).kernel) for cname in order]
+    rows += [(cname, type(comps[cname]).post_kernel) for cname in order
+             if type(comps[cname]).post_kernel is not None]
+    for cname, kern in rows:
         c = comps[cname]
-        kid.append(dispatch.kernel_id(type(c).kernel))
+        kid.append(dispatch.kernel_id(kern))
         p = [float(v) for v in c.pack(fluid)]
         P += p
         I += index[cname]
@@ -346,6 +349,10 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
     a signal consumer reads everything its producer read."""
     reads: dict[str, set[int]] = {}
     writes: dict[str, set[int]] = {}
+    driver_of: dict[int, str] = {}
+    for (cname, pname), i in port_node.items():
+        if pname in comps[cname].drives:
+            driver_of[i] = cname
     for cname in order:
         c = comps[cname]
         r: set[int] = set()
@@ -356,6 +363,9 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
                 if i is not None:
                     st = _node_states(infos[i])
                     r.update(st)
+                    d = driver_of.get(i)
+                    if d is not None and d != cname:
+                        r |= reads.get(d, set())
                     if c.acts_on_ports:
                         wr.update(st)
             elif p.kind == SIGNAL_IN:
@@ -374,6 +384,16 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
             wr.update(own)
         reads[cname] = r
         writes[cname] = wr
+    for cname in order:                 # a post kernel sums what acts on its nodes
+        if type(comps[cname]).post_kernel is None:
+            continue
+        for p in comps[cname].ports:
+            i = port_node.get((cname, p.name))
+            if i is None:
+                continue
+            for other, i2 in ((m[0], j) for m, j in port_node.items()):
+                if i2 == i and other != cname:
+                    reads[cname] |= reads[other]
     return reads, writes
 
 

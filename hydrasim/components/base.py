@@ -112,6 +112,9 @@ class Component:
     states: ClassVar[tuple[State, ...]] = ()
     outputs: ClassVar[tuple[Output, ...]] = ()
     kernel: ClassVar[Any] = None
+    #: a second kernel evaluated after every other component (e.g. a mechanism
+    #: that drives its nodes first and sums the forces on them last)
+    post_kernel: ClassVar[Any] = None
     #: ports whose across variable (pressure, position) this component sets
     drives: ClassVar[tuple[str, ...]] = ()
     #: ports to which this component attaches capacitance (volume or mass)
@@ -188,6 +191,11 @@ class Component:
     def initial_states(self, fluid) -> list[float]:
         """Initial values of the own states, in declared order."""
         return [0.0] * len(self.states)
+
+    def bind(self, base_dir: str | None) -> list[tuple[str, str]]:
+        """Load files the parameters name (relative to the circuit's folder);
+        returns [(key, message)] faults."""
+        return []
 
     def capacitive_ports(self) -> tuple[str, ...]:
         """Ports whose node gets a volume (hydraulic) or a mass (mechanical)
