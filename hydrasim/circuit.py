@@ -25,8 +25,9 @@ class Settings:
     output_step: float = 1e-3
     rtol: float = 1e-5
     max_step: float = 0.0          # 0: unbounded
+    max_steps: int = 2_000_000     # IDA steps per segment before giving up
 
-    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s"}
+    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s", "max_steps": "1"}
 
 
 @dataclass

@@ -74,6 +74,16 @@ class Comparison:
     notes: list[str] = field(default_factory=list)
 
 
+def _same_dimension(a: str, b: str) -> bool:
+    from hydrasim.units import ureg
+    norm = {"1": "dimensionless", "": "dimensionless"}
+    try:
+        return ureg.Quantity(1, norm.get(a, a)).dimensionality == \
+            ureg.Quantity(1, norm.get(b, b)).dimensionality
+    except Exception:
+        return a == b
+
+
 def channel_map(circuit: Circuit) -> tuple[dict[str, str], list[Channel], str]:
     """(drive {column: component}, compare channels, pressure reference)."""
     ch = circuit.channels or {}
@@ -81,11 +91,11 @@ def channel_map(circuit: Circuit) -> tuple[dict[str, str], list[Channel], str]:
     if not isinstance(ch, dict):
         raise HydrasimError([Diagnostic("'channels' must be a mapping with 'drive' and "
                                         "'compare'", where)])
-    unknown = [k for k in ch if k not in ("drive", "compare", "pressures", "groups")]
+    keys = ["drive", "compare", "pressures", "groups", "initial"]
+    unknown = [k for k in ch if k not in keys]
     if unknown:
         raise HydrasimError([Diagnostic(f"unknown key {unknown[0]!r} in channels", where,
-                                        suggest(unknown[0], ["drive", "compare", "pressures",
-                                                             "groups"]))])
+                                        suggest(unknown[0], keys))])
     drive = {str(k): str(v) for k, v in (ch.get("drive") or {}).items()}
     compare = []
     for col, spec in (ch.get("compare") or {}).items():
@@ -138,6 +148,49 @@ def apply_drive(circuit: Circuit, log: Log, drive: dict[str, str]) -> None:
         raise HydrasimError(problems, title="cannot drive the circuit from the log")
 
 
+def apply_initial(circuit: Circuit, log: Log, ref: str) -> None:
+    """Set parameters from the first sample of log columns
+    (``channels.initial: {component.param: column}``); a pressure parameter
+    read from a gauge log gets the atmosphere added."""
+    spec = (circuit.channels or {}).get("initial") or {}
+    problems = []
+    for target, col in spec.items():
+        comp, _, param = str(target).rpartition(".")
+        if comp not in circuit.graph:
+            problems.append(Diagnostic(f"channels.initial: no component {comp!r}",
+                                       Location(circuit.source), suggest(comp, circuit.graph.nodes)))
+            continue
+        c = circuit.component(comp)
+        names = [p.name for p in c.params]
+        if param not in names:
+            problems.append(Diagnostic(f"channels.initial: {comp} ({c.type_name}) has no "
+                                       f"parameter {param!r}", Location(circuit.source),
+                                       suggest(param, names)))
+            continue
+        if col not in log:
+            problems.append(Diagnostic(f"log {log.path} has no column {col!r} (channels.initial "
+                                       f"needs it for {target}); columns present: "
+                                       f"{', '.join(log.columns)}", Location(log.path, 1),
+                                       suggest(col, log.columns)))
+            continue
+        y = log.column(col)
+        v = float(y[np.flatnonzero(np.isfinite(y))[0]])
+        if c.param(param).unit == "Pa" and ref == "gauge":
+            v += circuit.fluid.p_atm
+        c.values[param] = v
+    if problems:
+        raise HydrasimError(problems, title="cannot set initial values from the log")
+    base = None
+    import os
+    if circuit.source:
+        base = os.path.dirname(os.path.abspath(circuit.source))
+    for name, c in circuit.components.items():
+        faults = c.validate() + c.bind(base)
+        if faults:
+            raise HydrasimError([Diagnostic(f"{name}: {m} (set from the log by channels.initial)",
+                                            Location(log.path))])
+
+
 def metrics(t, sim, meas, channel, unit, phase="all") -> Metrics:
     ok = np.isfinite(sim) & np.isfinite(meas)
     s, m, tt = sim[ok], meas[ok], t[ok]
@@ -153,6 +206,31 @@ def metrics(t, sim, meas, channel, unit, phase="all") -> Metrics:
                    float(abs(err[k])), float(tt[k]), float(np.mean(err)))
 
 
+def dig_phases(circuit: Circuit, log: Log, t) -> list[tuple[str, np.ndarray]]:
+    """For an excavator with a measured terrain (meta ``terrain_before_m``):
+    'in soil' where the tooth tip, placed by the logged joint angles, is below
+    the terrain, 'free' elsewhere. Nothing when the log never digs."""
+    terrain = (log.meta or {}).get("terrain_before_m") or {}
+    pts = terrain.get("points_x_z") if isinstance(terrain, dict) else None
+    cols = [f"{j}.angle" for j in ("boom", "arm", "bucket")]
+    if not pts or not all(c in log for c in cols):
+        return []
+    lk = next((c.linkage for c in circuit.components.values()
+               if getattr(c, "linkage", None) is not None), None)
+    if lk is None:
+        return []
+    px, pz = np.array(pts, float).T
+    q = np.column_stack([log.column(c) for c in cols])
+    below = np.zeros(len(t), bool)
+    for k in range(len(t)):
+        if np.all(np.isfinite(q[k])):
+            x, z = lk.tip(q[k])[0]
+            below[k] = z < np.interp(x, px, pz) - 1e-3
+    if not below.any():
+        return []
+    return [("in soil", below), ("free", ~below)]
+
+
 def compare(circuit: Circuit, log: Log, progress=None, solver=None,
             extra_phases: list[tuple[str, float, float]] | None = None) -> Comparison:
     """Drive ``circuit`` with ``log``, simulate its duration and compare."""
@@ -160,6 +238,7 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
     timing = {}
     drive, channels, ref = channel_map(circuit)
     apply_drive(circuit, log, drive)
+    apply_initial(circuit, log, ref)
     missing = [c.column for c in channels if c.column not in log]
     if missing:
         raise HydrasimError([Diagnostic(
@@ -173,6 +252,7 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
     timing["solve"] = _time.perf_counter() - t0
     sim, meas, units = {}, {}, {}
     notes = []
+    bad_units = []
     for c in channels:
         try:
             trace = result[c.trace]
@@ -183,20 +263,27 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
         y = c.sign * c.gain * np.interp(t, result.t, trace) + c.offset
         if ref == "gauge" and unit == "Pa":
             y = y - circuit.fluid.p_atm
+        log_unit = log.units.get(c.column)
+        if log_unit is not None and not _same_dimension(log_unit, unit):
+            bad_units.append(Diagnostic(
+                f"log column {c.column!r} is in [{log.raw_units.get(c.column)}] "
+                f"({log_unit} in SI) but the trace {c.trace} it is compared with is in [{unit}]",
+                Location(log.path, 1), "fix the unit in the log header or the channels.compare "
+                "entry"))
+            continue
         sim[c.column] = y
         meas[c.column] = log.column(c.column)
-        units[c.column] = log.units.get(c.column, unit)
-        if log.units.get(c.column) not in (None, unit) and not (unit == "1"):
-            notes.append(f"{c.column}: log unit [{log.units[c.column]}] vs trace "
-                         f"{c.trace} [{unit}]")
+        units[c.column] = unit
         if log.missing.get(c.column):
             notes.append(f"{c.column}: {log.missing[c.column]} samples missing in the log, "
                          "left out of the metrics")
-    ph = log_phases(log) + list(extra_phases or [])
+    if bad_units:
+        raise HydrasimError(bad_units, title="cannot compare")
+    masks = [(name, (t >= a) & (t <= b)) for name, a, b in log_phases(log) + list(extra_phases or [])]
+    masks += dig_phases(circuit, log, t)
     rows = []
     for col in sim:
         rows.append(metrics(t, sim[col], meas[col], col, units[col]))
-        for name, a, b in ph:
-            m = (t >= a - t[0] * 0) & (t <= b)
+        for name, m in masks:
             rows.append(metrics(t[m], sim[col][m], meas[col][m], col, units[col], name))
     return Comparison(log, result, t, sim, meas, units, rows, timing, notes)

@@ -368,9 +368,10 @@ class Solver:
             return list(bad[:k])
         return list(np.argsort(e)[::-1][:k])
 
-    def segment(self, a, b, y0, yp0, t_hold, ic_step):
+    def segment(self, a, b, y0, yp0, t_hold, ic_step, max_steps=2_000_000):
         """Integrate from a to b (inputs held at t_hold); every internal step
-        is returned as (t, y, y')."""
+        is returned as (t, y, y'). Stops with a failure after ``max_steps``
+        steps in the segment."""
         lib = self.lib
         self.F[0] = t_hold
         self.y[:] = y0
@@ -421,6 +422,16 @@ class Solver:
             yps[k] = dy
             k += 1
             if flag == IDA_TSTOP_RETURN or tret.value >= b:
+                break
+            if k > 60 and ts[k - 1] == ts[k - 51]:
+                failure = IDAError("IDASolve", -1, "STEP_SIZE_ZERO (50 steps without progress: "
+                                   "the equations are singular here)", tret.value,
+                                   self.suspects())
+                break
+            if k > max_steps:
+                h = ts[k - 1] - ts[k - 2]
+                failure = IDAError("IDASolve", -1, f"TOO_MANY_STEPS ({max_steps} steps, last "
+                                   f"step {h:.3g} s)", tret.value, self.suspects())
                 break
         self._stats()
         return ts[:k], ys[:k], yps[:k], failure

@@ -91,8 +91,9 @@ class _Failure:
     """Why a segment stopped early: 'start' (no consistent initial values) or
     'step' (IDA failed during the integration)."""
 
-    def __init__(self, kind, t, message, states):
+    def __init__(self, kind, t, message, states, label="States with the largest error"):
         self.kind, self.t, self.message, self.states = kind, t, message, states
+        self.label = label
 
 
 class _SksundaeBackend:
@@ -113,7 +114,7 @@ class _SksundaeBackend:
         self.atol, self.rtol = atol, rtol
         self.nsteps = self.nfev = self.njev = 0
 
-    def segment(self, a, b, y, yp, t_hold, ic_step):
+    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000):
         self.fn.t_hold = t_hold
         solver = IDA(self.fn, calc_init_dt=ic_step, **self.opts)
         try:
@@ -147,12 +148,12 @@ class _CBackend:
         self.ida_c = ida_c
         self.s = ida_c.Solver(model, rtol, atol, max_step)
 
-    def segment(self, a, b, y, yp, t_hold, ic_step):
+    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000):
         ida_c = self.ida_c
         names = self.model.state_names
         units = self.model.state_units
         try:
-            ts, ys, yps, err = self.s.segment(a, b, y, yp, t_hold, ic_step)
+            ts, ys, yps, err = self.s.segment(a, b, y, yp, t_hold, ic_step, max_steps)
         except ida_c.IDAError as exc:
             fn = _Residual(self.model)
             kind = "start" if exc.where in ("IDACalcIC", "IDAGetConsistentIC") else "step"
@@ -161,8 +162,16 @@ class _CBackend:
         fail = None
         if err is not None:
             yl = ys[-1]
-            states = [f"{names[i]} (= {yl[i]:.4g} {units[i]})" for i in err.suspects]
-            fail = _Failure("step", float(ts[-1]), f"{err.name} (flag {err.flag})", states)
+            cut = _cut_off(self.model, float(ts[-1]), ys[-1], yps[-1])
+            states = cut or [f"{names[i]} (= {yl[i]:.4g} {units[i]})" for i in err.suspects]
+            msg = f"{err.name} (flag {err.flag})"
+            label = "States with the largest error"
+            if cut:
+                msg += ("; the equations are singular: every path into a node without volume "
+                        "has closed, so nothing sets its pressure (give the node a volume, or "
+                        "a leakage)")
+                label = "Nodes cut off"
+            fail = _Failure("step", float(ts[-1]), msg, states, label)
         return ts, ys, yps, fail
 
     @property
@@ -242,7 +251,8 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
             # every internal step is returned (t, y, y'); the output grid is filled by
             # cubic Hermite interpolation, far cheaper than stopping IDA at each output
             st_t, st_y, st_yp, fail = backend.segment(
-                a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)))
+                a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)),
+                st.max_steps)
             inner = grid[(grid >= a) & (grid < b)] if k < len(edges) - 2 else \
                 grid[(grid >= a) & (grid <= b)]
             if fail is None or fail.kind == "step":
@@ -263,8 +273,8 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
                         f"into a dead end?). Results up to t = {a:.6g} s are kept "
                         "(error.partial).", a, fail.states, partial)
                 raise SolverError(
-                    f"IDA failed at t = {fail.t:.6g} s: {fail.message}. States with the "
-                    f"largest error: {', '.join(fail.states)}. Results up to the failure are "
+                    f"IDA failed at t = {fail.t:.6g} s: {fail.message}. {fail.label}: "
+                    f"{', '.join(fail.states)}. Results up to the failure are "
                     "kept (error.partial).", fail.t, fail.states, partial)
             y = st_y[-1].copy()
             yp = st_yp[-1].copy()
@@ -277,6 +287,30 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
              "wall_time": wall, "segments": len(edges) - 1, "n_states": model.n, "rtol": rtol,
              "solver": backend.name}
     return _result(model, ts, ys, yps, stats, st, t_end)
+
+
+def _cut_off(model: Model, t, y, yp) -> list[str]:
+    """Algebraic states on which their own equation no longer depends (a
+    node whose every conductance has closed): names, or [] if none."""
+    if not len(model.algebraic_idx):
+        return []
+    fn = _Residual(model)
+    r0 = np.zeros(model.n)
+    r1 = np.zeros(model.n)
+    fn(t, y, yp, r0)
+    diag = {}
+    for i in model.algebraic_idx:
+        yy = y.copy()
+        h = 1e-4 * max(abs(y[i]), model.atol_scale[i])
+        yy[i] += h
+        fn(t, yy, yp, r1)
+        diag[i] = abs(r1[i] - r0[i]) / h
+    out = []
+    for i, d in diag.items():
+        same = [v for j, v in diag.items() if model.state_units[j] == model.state_units[i]]
+        if d <= 1e-300 or d < 1e-9 * max(same):
+            out.append(f"{model.state_names[i]} (= {y[i]:.4g} {model.state_units[i]})")
+    return out
 
 
 def _imbalanced(model: Model, t, y, yp, fn, n: int = 3) -> list[str]:

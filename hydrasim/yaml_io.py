@@ -158,6 +158,7 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
 
     fluid = _dataclass_from(Fluid, doc.get("fluid"), "fluid", errs, doc)
     settings = _dataclass_from(Settings, doc.get("simulation"), "simulation", errs, doc)
+    settings.max_steps = int(settings.max_steps)
     circuit = Circuit(str(doc.get("name", os.path.basename(source or "circuit"))), fluid,
                       settings, source, [ln + "\n" for ln in lines])
 

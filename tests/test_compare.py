@@ -124,3 +124,13 @@ def test_mts_chirp_compare_runs():
     m = cmp.metrics[0]
     assert m.n == len(log.t)
     assert m.r > 0.9
+
+
+def test_unit_of_a_compared_column_must_fit_its_trace(tmp_path):
+    log = make_log(tmp_path)
+    text = log.read_text().replace("vol.p [bar]", "vol.p [mm]")
+    bad = tmp_path / "badunit.csv"
+    bad.write_text(text)
+    with pytest.raises(HydrasimError) as e:
+        compare.compare(circuit(CIRCUIT), read_log(bad))
+    assert "is in [mm]" in str(e.value) and "[Pa]" in str(e.value)

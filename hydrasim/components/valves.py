@@ -372,8 +372,9 @@ def open_centre_kernel(t, y, yp, res, w, P, I):
     q_pa = orifice_flow(cd * a_pa, rho, p_p - p_a, p_tr)
     q_pb = orifice_flow(cd * a_pb, rho, p_p - p_b, p_tr)
     if load_check > 0.0:
-        q_pa = smooth_pos(q_pa, 1e-7)
-        q_pb = smooth_pos(q_pb, 1e-7)
+        # the load check opens over load_check (Pa) of forward pressure drop
+        q_pa *= smooth_clip((p_p - p_a) / load_check, 0.0, 1.0, 0.05)
+        q_pb *= smooth_clip((p_p - p_b) / load_check, 0.0, 1.0, 0.05)
     q_at = orifice_flow(cd * a_at, rho, p_a - p_t, p_tr)
     q_bt = orifice_flow(cd * a_bt, rho, p_b - p_t, p_tr)
     q_by = orifice_flow(cd * a_by, rho, w[pCI] - w[pCO], p_tr)
@@ -411,7 +412,8 @@ class OpenCentreValve(Component):
     them); one that starts below 0 is the signed spool position and each
     edge is read at x (exact underlap at the centre); ``time_constant`` [s] for a first-order spool, or
     ``natural_frequency`` [Hz] and ``damping`` for a second-order one;
-    ``load_check`` (true: no reverse flow from A/B to P);
+    ``load_check`` (true: no reverse flow from A/B to P; the check opens
+    over ``load_check_pressure`` [Pa] of forward drop, default 0.05 MPa);
     ``discharge_coefficient`` (0.7), ``transition_pressure``.
     Equations::
 
@@ -420,7 +422,8 @@ class OpenCentreValve(Component):
         unsigned tables: x > 0: P->A (area_PA(x)), B->T (area_BT(x));
                          x < 0: P->B, A->T (of |x|); bypass CI->CO: area_bypass(|x|)
         signed tables:   A_ij = area_ij(x) for every edge and the bypass
-        Q_ij = orifice(Cd A_ij, p_i - p_j);  load check: Q_P* = max(Q_P*, 0)
+        Q_ij = orifice(Cd A_ij, p_i - p_j)
+        load check: Q_P* *= clip((p_P - p_*) / load_check_pressure, 0, 1)
 
     Outputs: ``q_A``, ``q_B`` (into work ports), ``q_P``, ``q_T``, ``q_bypass`` [m^3/s].
     """
@@ -443,6 +446,8 @@ class OpenCentreValve(Component):
                     "nonnegative"),
               Param("damping", "1", 0.7, "second-order spool damping", "positive"),
               Param("load_check", "", False, "load-check valve in the P feed", kind="bool"),
+              Param("load_check_pressure", "Pa", 5e4, "pressure drop over which the load check "
+                    "opens", "positive"),
               Param("command", "", "fraction", "fraction of stroke or position in m", kind="str",
                     choices=("fraction", "position")),
               Param("discharge_coefficient", "1", 0.7, "discharge coefficient Cd", "positive"),
@@ -471,7 +476,8 @@ class OpenCentreValve(Component):
         xs = self["stroke"]
         out = [self["discharge_coefficient"], self["spool_stroke"], self["time_constant"],
                2 * math.pi * self["natural_frequency"], self["damping"], fluid.density,
-               self["transition_pressure"], 1.0 if self["load_check"] else 0.0, float(xs.size),
+               self["transition_pressure"],
+               self["load_check_pressure"] if self["load_check"] else 0.0, float(xs.size),
                self["spool_stroke"] if self["command"] == "fraction" else 1.0,
                1.0 if xs[0] < 0 else 0.0]
         out += list(xs)
