@@ -100,6 +100,24 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_envelope(args) -> int:
+    from hydrasim.mechanics import load_linkage
+    from hydrasim.mechanics.envelope import plot, working_envelope
+    lk = load_linkage(args.linkage)
+    env = working_envelope(lk, n=args.grid)
+    pub = lk.published_envelope
+    print(f"{lk.name}: working envelope from the stroke limits")
+    for name, val in env.table():
+        extra = ""
+        if name in pub:
+            extra = f"   published {pub[name]:.3f} m ({100 * (val - pub[name]) / pub[name]:+.2f} %)"
+        print(f"  {name:30s} {val:7.3f} m{extra}")
+    out = args.output or "envelope.png"
+    plot(env, lk, out, pub)
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_validate(args) -> int:
     import hydrasim
     from hydrasim.assembly import assemble
@@ -154,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="extra phase for per-phase metrics, in seconds (repeatable)")
     c.add_argument("--solver", choices=("auto", "sundials", "sksundae"), default=None)
     c.set_defaults(func=cmd_compare)
+    e = sub.add_parser("envelope", help="working envelope of an excavator linkage (+ PNG)")
+    e.add_argument("linkage", help="linkage YAML, e.g. linkage/excavator_20t.yaml")
+    e.add_argument("-o", "--output", help="PNG to write (default envelope.png)")
+    e.add_argument("--grid", type=int, default=40, help="grid points per joint (40)")
+    e.set_defaults(func=cmd_envelope)
     v = sub.add_parser("validate", help="load a circuit and check that it is well posed")
     v.add_argument("circuit")
     v.set_defaults(func=cmd_validate)

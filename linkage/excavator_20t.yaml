@@ -41,3 +41,8 @@ cylinders:                     # pin-to-pin lengths [m]
   arm: {retracted: 2.00, stroke: 1.49}
   bucket: {retracted: 1.62, stroke: 1.12}
 joint_limits_deg: [[-40.85, 61.85], [-146.33, -43.91], [-157.92, 20.32]]
+published_envelope:            # datasheet working_envelope_m
+  max digging reach at ground: 10.253
+  max digging height: 9.64
+  max dumping height: 6.704
+  max digging depth: 6.589

@@ -8,7 +8,8 @@ import os
 import numpy as np
 from numba import njit
 
-from hydrasim.components.base import TRANSLATIONAL, Component, Output, Param, Port, State, register
+from hydrasim.components.base import (SIGNAL_IN, TRANSLATIONAL, Component, Output, Param, Port,
+                                      State, register)
 from hydrasim.mechanics import kinematics as K
 from hydrasim.mechanics.kinematics import NG
 
@@ -19,8 +20,8 @@ JOINTS = ("boom", "arm", "bucket")
 def linkage_pose_kernel(t, y, yp, res, w, P, I):
     """Cylinder positions and speeds from the joint state (runs first: the
     linkage drives its cylinder nodes)."""
-    s = I[3]
-    o = I[4]
+    s = I[5]
+    o = I[6]
     G = P[:NG]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
@@ -41,16 +42,19 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
 def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     """M(q) qdd + h(q, qd) = g(q) + J^T F - c qd (runs last: reads the forces
     the cylinders put on their nodes)."""
-    s = I[3]
-    o = I[4]
+    s = I[5]
+    o = I[6]
     G = P[:NG]
     damping = P[NG:NG + 3]
     payload = P[NG + 3]
+    fx = P[NG + 4] if I[3] < 0 else w[I[3]]
+    fz = P[NG + 5] if I[4] < 0 else w[I[4]]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
     qdd = yp[s + 3:s + 6]
     L, J = K.cylinder_lengths(G, q)
     M, h, g = K.dynamics(G, q, qd, payload)
+    _, _, Jt = K.tooth_tip(G, q)
     for j in range(3):
         n = I[j]
         f = 0.0
@@ -62,7 +66,8 @@ def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
         for k in range(3):
             acc += M[j, k] * qdd[k]
         tau = f * J[j]
-        res[s + 3 + j] = acc + h[j] - g[j] - tau + damping[j] * qd[j]
+        tau_tip = Jt[0, j] * fx + Jt[1, j] * fz
+        res[s + 3 + j] = acc + h[j] - g[j] - tau - tau_tip + damping[j] * qd[j]
         w[o + 8 + j] = tau
 
 
@@ -71,7 +76,9 @@ class ExcavatorLinkage(Component):
     """Planar boom / arm / bucket linkage with the bucket four-bar, coupled
     to its three cylinders.
 
-    Ports: ``boom_cyl``, ``arm_cyl``, ``bucket_cyl`` (translational): join
+    Ports: ``tip_fx``, ``tip_fz`` (signal in, N, optional: an external force
+    on the bucket at the tooth tip, e.g. from the soil); ``boom_cyl``,
+    ``arm_cyl``, ``bucket_cyl`` (translational): join
     each to the rod port of its cylinder(s). The linkage drives these nodes:
     a cylinder's position is ``x = L_i(q_i) - L_retracted,i`` and its
     velocity ``v = (dL_i/dq_i) qd_i``; the force the cylinders put on the
@@ -83,12 +90,13 @@ class ExcavatorLinkage(Component):
     centres of mass, inertias, four-bar, cylinder lengths; relative to the
     circuit file); ``boom_angle_init``, ``arm_angle_init``,
     ``bucket_angle_init`` [rad]; ``joint_damping`` [N m s/rad] per joint
-    (0); ``payload`` [kg] in the bucket at its centre of mass (0).
+    (0); ``payload`` [kg] in the bucket at its centre of mass (0);
+    ``tip_force_x``, ``tip_force_z`` [N] (0) when the tip ports are free.
     Equations::
 
         L_i = |pin_rod,i(q_i) - pin_base,i|        (bucket: through the four-bar)
         x_i = L_i - L_retracted,i,   v_i = (dL_i/dq_i) qd_i
-        M(q) qdd + h(q, qd) = g(q) + diag(dL/dq) F - c qd
+        M(q) qdd + h(q, qd) = g(q) + diag(dL/dq) F + J_tip^T F_tip - c qd
         M = sum_k m_k J_k^T J_k + I_k Jw_k^T Jw_k (+ piston masses (dL/dq)^2)
 
     with ``F_i`` the sum of forces on cylinder node i (extension positive),
@@ -101,14 +109,18 @@ class ExcavatorLinkage(Component):
     type_name = "excavator_linkage"
     ports = (Port("boom_cyl", TRANSLATIONAL, "boom cylinder rod"),
              Port("arm_cyl", TRANSLATIONAL, "arm cylinder rod"),
-             Port("bucket_cyl", TRANSLATIONAL, "bucket cylinder rod"))
+             Port("bucket_cyl", TRANSLATIONAL, "bucket cylinder rod"),
+             Port("tip_fx", SIGNAL_IN, "external force at the tooth tip, x [N]", "tip_force_x"),
+             Port("tip_fz", SIGNAL_IN, "external force at the tooth tip, z [N]", "tip_force_z"))
     params = (Param("file", "", None, "linkage YAML file", kind="str"),
               Param("boom_angle_init", "rad", 0.0, "initial boom angle"),
               Param("arm_angle_init", "rad", -1.5, "initial arm angle"),
               Param("bucket_angle_init", "rad", -1.5, "initial bucket angle"),
               Param("joint_damping", "N*m*s/rad", [0.0, 0.0, 0.0], "viscous joint damping",
                     "nonnegative", "table"),
-              Param("payload", "kg", 0.0, "payload in the bucket", "nonnegative"))
+              Param("payload", "kg", 0.0, "payload in the bucket", "nonnegative"),
+              Param("tip_force_x", "N", 0.0, "external tip force x when tip_fx is free"),
+              Param("tip_force_z", "N", 0.0, "external tip force z when tip_fz is free"))
     states = (State("q_boom", "rad", "diff", 1.0, "boom angle"),
               State("q_arm", "rad", "diff", 1.0, "arm angle"),
               State("q_bucket", "rad", "diff", 1.0, "bucket angle"),
@@ -159,4 +171,5 @@ class ExcavatorLinkage(Component):
     def pack(self, fluid):
         if self.linkage is None:
             raise RuntimeError(f"linkage {self.name!r}: file not loaded (bind() not called)")
-        return list(self.linkage.G) + list(self["joint_damping"]) + [self["payload"]]
+        return list(self.linkage.G) + list(self["joint_damping"]) + [
+            self["payload"], self["tip_force_x"], self["tip_force_z"]]

@@ -34,6 +34,8 @@ class Linkage:
     def __init__(self, spec: dict, source: str | None = None):
         self.source = source
         self.name = str(spec.get("name", "linkage"))
+        self.published_envelope = {str(k): float(v) for k, v in
+                                   (spec.get("published_envelope") or {}).items()}
         errs = Collector(file=source)
         G = np.zeros(K.NG)
 
