@@ -34,6 +34,10 @@ CASES = [
     ("open-centre lift (b)", "circuits/open_centre_lift.yaml", None, ["cyl.x", "cyl.p_cap"]),
     ("two open-centre sections (c)", "circuits/open_centre_two_sections.yaml", 10.0,
      ["lift.x", "push.x", "node:supply.p"]),
+    ("20 t excavator, boom_updown log (16 s)", "circuits/excavator_20t.yaml",
+     "data/excavator-field/boom_updown.csv", ["att.boom_angle", "boom_cyl.p_cap"]),
+    ("20 t excavator, arm_inout log (18 s)", "circuits/excavator_20t.yaml",
+     "data/excavator-field/arm_inout.csv", ["att.arm_angle", "arm_cyl.p_cap"]),
 ]
 # Hopsan 2.24 times from the reference README (SimulationTime, hopsancli wall)
 PEERS = [
@@ -63,9 +67,18 @@ def machine() -> str:
 
 def bench(path, t_end, traces, repeat, rtol):
     circuit = hydrasim.load_circuit(ROOT / path)
+    kw = {"t_end": t_end, "rtol": rtol}
+    if isinstance(t_end, str):            # a field log drives the circuit (as compare does)
+        from hydrasim import compare
+        from hydrasim.fielddata import read_log
+        log = read_log(ROOT / t_end)
+        drive, _, ref = compare.channel_map(circuit)
+        compare.apply_drive(circuit, log, drive)
+        compare.apply_initial(circuit, log, ref)
+        kw = {"t_end": float(log.t[-1] - log.t[0]), "output_step": log.dt, "rtol": rtol}
+        t_end = kw["t_end"]
     model = assemble(circuit)
     jit = warm_up(model)
-    kw = {"t_end": t_end, "rtol": rtol}
     hydrasim.simulate(model, **kw)                      # warm-up run
     walls, walls_all = [], []
     for _ in range(repeat):
@@ -76,7 +89,7 @@ def bench(path, t_end, traces, repeat, rtol):
             r[n]
         r[r.names[0]]
         walls_all.append(time.perf_counter() - t0)
-    ref = hydrasim.simulate(model, t_end=t_end, rtol=1e-9)
+    ref = hydrasim.simulate(model, **{**kw, "rtol": 1e-9})
     err = {n: float(np.max(np.abs(r[n] - ref[n])) / max(np.ptp(ref[n]), 1e-300)) for n in traces}
     return {"t_sim": float(r.t[-1]), "wall": statistics.median(walls),
             "wall_all": statistics.median(walls_all), "jit": jit, "steps": r.stats["steps"],
