@@ -19,6 +19,7 @@ over the whole log and per marked phase.
 from __future__ import annotations
 
 import math
+import os
 import time as _time
 from dataclasses import dataclass, field
 
@@ -180,15 +181,14 @@ def apply_initial(circuit: Circuit, log: Log, ref: str) -> None:
         c.values[param] = v
     if problems:
         raise HydrasimError(problems, title="cannot set initial values from the log")
-    base = None
-    import os
-    if circuit.source:
-        base = os.path.dirname(os.path.abspath(circuit.source))
-    for name, c in circuit.components.items():
+    base = os.path.dirname(os.path.abspath(circuit.source)) if circuit.source else None
+    touched = {str(t).rpartition(".")[0] for t in spec}
+    for name in sorted(touched):
+        c = circuit.component(name)
         faults = c.validate() + c.bind(base)
         if faults:
-            raise HydrasimError([Diagnostic(f"{name}: {m} (set from the log by channels.initial)",
-                                            Location(log.path))])
+            raise HydrasimError([Diagnostic(f"{name}: {faults[0][1]} (set from the log's first "
+                                            "sample by channels.initial)", Location(log.path, 2))])
 
 
 def metrics(t, sim, meas, channel, unit, phase="all") -> Metrics:

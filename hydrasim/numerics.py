@@ -91,17 +91,6 @@ def end_stop_force(x, v, x_min, x_max, k, c, eps):
 
 
 @njit(cache=True)
-def ramp_c1(x, eps):
-    """max(x, 0) with a C^1 quadratic corner over [0, eps]; exactly 0 for x <= 0
-    (a closed metering edge really is closed)."""
-    if x <= 0.0:
-        return 0.0
-    if x >= eps:
-        return x - 0.5 * eps
-    return 0.5 * x * x / eps
-
-
-@njit(cache=True)
 def hermite(t, y, yp, tq):
     """Cubic Hermite interpolation of states ``y`` and derivatives ``yp``
     given at the solver's steps ``t`` onto the times ``tq`` (4th-order

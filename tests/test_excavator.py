@@ -58,3 +58,18 @@ def test_dig_log_marks_the_in_soil_phase():
     assert {"all", "in soil", "free"} <= phases
     soil = next(x for x in cmp.metrics if x.phase == "in soil")
     assert 100 < soil.n < len(cmp.t) - 100
+
+
+def test_a_log_pose_outside_the_joint_range_is_a_clear_error(tmp_path):
+    from hydrasim import HydrasimError
+    text = (LOGS / "boom_updown.csv").read_text().splitlines()
+    head = text[0].split(",")
+    k = head.index("boom.angle [rad]")
+    row = text[1].split(",")
+    row[k] = "1.5"                                   # 86 deg: beyond the boom's stroke
+    text[1] = ",".join(row)
+    bad = tmp_path / "bad_pose.csv"
+    bad.write_text("\n".join(text) + "\n")
+    with pytest.raises(HydrasimError) as e:
+        compare.compare(hydrasim.load_circuit(CIRCUIT), read_log(bad))
+    assert "boom_angle_init" in str(e.value) and "outside the joint range" in str(e.value)

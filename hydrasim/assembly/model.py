@@ -19,7 +19,7 @@ from hydrasim.assembly.dispatch import ALGEBRAIC, CAPACITIVE, DRIVEN
 from hydrasim.circuit import Circuit, PhysicalNode
 from hydrasim.components.base import (HYDRAULIC, MECHANICAL, NODE_SIZE, PHYSICAL, SIGNAL_IN,
                                       SIGNAL_OUT)
-from hydrasim.errors import Collector, HydrasimError, Location
+from hydrasim.errors import Collector, Location
 
 NODE_VARS = {HYDRAULIC: (("p", "Pa"), ("q_net", "m^3/s"), ("volume", "m^3"),
                          ("wall_compliance", "m^3/Pa")),

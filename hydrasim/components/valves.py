@@ -14,7 +14,7 @@ from numba import njit
 
 from hydrasim.components.base import (HYDRAULIC, SIGNAL_IN, SIGNAL_OUT, Component, Output,
                                       Param, Port, State, register)
-from hydrasim.numerics import orifice_flow, ramp_c1, smooth_clip, smooth_pos, table
+from hydrasim.numerics import orifice_flow, smooth_clip, smooth_pos, table
 
 P_TR = Param("transition_pressure", "Pa", 1e4, "laminar-turbulent transition pressure drop",
              "positive")

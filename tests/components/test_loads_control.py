@@ -50,17 +50,17 @@ def test_motor_with_inertia_and_load_torque():
     """Flow source into motor: omega = Q/D; pressure = (T_load + b omega)/D
     (b = 2 N m s/rad damps the oil-spring/inertia mode, zeta ~ 0.5)."""
     d = 20e-6 / (2 * math.pi)
-    r = run(f"""
-        simulation: {{t_end: 3 s, output_step: 1 ms, rtol: 1e-8}}
+    r = run("""
+        simulation: {t_end: 3 s, output_step: 1 ms, rtol: 1e-8}
         components:
-          tank: {{type: tank, pressure: 0.1 MPa}}
-          src: {{type: flow_source, flow: 12 L/min}}
-          vol: {{type: volume, volume: 0.2 L}}
-          mot: {{type: fixed_motor, displacement: 20 cm^3/rev}}
-          j: {{type: inertia, inertia: 0.05}}
-          fr: {{type: rotational_friction, viscous_friction: 2}}
-          tl: {{type: torque_source, torque: -30}}
-          spd: {{type: speed_sensor}}
+          tank: {type: tank, pressure: 0.1 MPa}
+          src: {type: flow_source, flow: 12 L/min}
+          vol: {type: volume, volume: 0.2 L}
+          mot: {type: fixed_motor, displacement: 20 cm^3/rev}
+          j: {type: inertia, inertia: 0.05}
+          fr: {type: rotational_friction, viscous_friction: 2}
+          tl: {type: torque_source, torque: -30}
+          spd: {type: speed_sensor}
         connections:
           - [src.port, vol.port, mot.A]
           - [mot.B, tank.port]
