@@ -96,7 +96,7 @@ def cmd_compare(args) -> int:
     print(f"\nwrote {len(files)} files to {out}/ (report.md, metrics.csv, plots)")
     print(f"time: import {t_import:.2f} s, kernels {max(jit, t_jit):.2f} s, "
           f"solve {cmp.timing['solve']:.2f} s, report {t_report:.2f} s, "
-          f"total {time.perf_counter() - t0:.2f} s")
+          f"total {hydrasim.IMPORT_SECONDS + time.perf_counter() - t0:.2f} s")
     return 0
 
 

@@ -178,11 +178,11 @@ def _jac_c(t, cj, yy, yp, rr, jac, ud, t1, t2, t3):
 
 # --------------------------------------------------------------- the libraries
 def _find_libs() -> dict[str, str] | None:
-    try:
-        import sksundae
-    except ImportError:
+    import importlib.util
+    spec = importlib.util.find_spec("sksundae")     # locate without importing (0.3 s)
+    if spec is None or not spec.origin:
         return None
-    base = os.path.join(os.path.dirname(os.path.dirname(sksundae.__file__)), "scikit_sundae.libs")
+    base = os.path.join(os.path.dirname(os.path.dirname(spec.origin)), "scikit_sundae.libs")
     out = {}
     for key in ("core", "nvecserial", "sunmatrixdense", "sunlinsoldense", "ida"):
         hits = glob.glob(os.path.join(base, f"libsundials_{key}-*.so*")) or \

@@ -115,9 +115,10 @@ def plot_group(cmp: Comparison, name: str, cols: list[str], path: str) -> None:
     for a in (ax, axr, axz):
         a.grid(alpha=0.3)
     axr.set_xlim(ax.get_xlim())
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.06, hspace=0.38)  # no
+    # tight_layout: it measures every text box and costs a quarter second a figure
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
     tmp = path + ".tmp"
     with open(tmp, "wb") as f:

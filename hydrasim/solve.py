@@ -20,7 +20,6 @@ import os
 import time as _time
 
 import numpy as np
-from sksundae.ida import IDA
 
 import hydrasim
 from hydrasim.assembly import Model, assemble
@@ -115,6 +114,7 @@ class _SksundaeBackend:
         self.nsteps = self.nfev = self.njev = 0
 
     def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000):
+        from sksundae.ida import IDA     # imported here: it pulls in scipy.optimize (0.3 s)
         self.fn.t_hold = t_hold
         solver = IDA(self.fn, calc_init_dt=ic_step, **self.opts)
         try:

@@ -11,7 +11,10 @@ import math
 
 import pint
 
-ureg = pint.UnitRegistry()
+try:  # a parsed-definitions cache makes the registry 5x faster to build
+    ureg = pint.UnitRegistry(cache_folder=":auto:")
+except Exception:  # read-only home or an older pint
+    ureg = pint.UnitRegistry()
 ureg.define("rev = revolution")  # "cm^3/rev" as engineers write it
 
 

@@ -19,7 +19,6 @@ import os
 
 import numpy as np
 import yaml
-from scipy.optimize import brentq
 
 from hydrasim.errors import Collector, Diagnostic, HydrasimError, Location
 from hydrasim.mechanics import kinematics as K
@@ -149,6 +148,7 @@ class Linkage:
     def angles(self, L) -> np.ndarray:
         """Joint angles [rad] from cylinder lengths [m], within the joint limits
         (each L_i(q_i) is monotonic there)."""
+        from scipy.optimize import brentq      # imported here: scipy.optimize loads slowly
         fns = (K.boom_cylinder, K.arm_cylinder, K.bucket_cylinder)
         q = np.empty(3)
         for i in range(3):
