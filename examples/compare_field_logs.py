@@ -53,6 +53,17 @@ def main(argv=None):
         md += [f"## {name} ({cmp.log.duration:g} s, compare {wall:.2f} s)", "",
                report.markdown_table(cmp), ""]
         print(f"{name}: done in {wall:.2f} s", flush=True)
+    md += ["# With the soil (`circuits/excavator_20t_soil.yaml`)", "",
+           "The same machine with the Fundamental Earthmoving Equation at the tooth tip "
+           "(sandy-loam values from the literature, not fitted: phi 35 deg, delta 22 deg, "
+           "c 5 kPa, 1700 kg/m^3) on the dig logs: the first physical effect added from the "
+           "residual above (the dig pressures the datasheet model could not produce).", ""]
+    for name in ("dig_surface", "dig_1m", "dig_2m"):
+        cmp, wall = run(ROOT / "circuits" / "excavator_20t_soil.yaml",
+                        ROOT / "data" / "excavator-field" / f"{name}.csv",
+                        args.reports and str(pathlib.Path(args.reports) / "soil"))
+        md += [f"## {name} with soil (compare {wall:.2f} s)", "", report.markdown_table(cmp), ""]
+        print(f"{name} with soil: done in {wall:.2f} s", flush=True)
     shared = ROOT.parent / "shared" / "data" / "mts-actuator"
     if shared.exists():
         for name in ("chirp_0A", "chirp_1A"):

@@ -18,6 +18,7 @@ from hydrasim.components.linkages import linkage_dynamics_kernel, linkage_pose_k
 from hydrasim.components.loads import (force_source_kernel, mass_kernel,
                                        rotational_friction_kernel, spring_damper_kernel)
 from hydrasim.components.pumps import fixed_motor_kernel, fixed_pump_kernel
+from hydrasim.components.soil import soil_kernel
 from hydrasim.components.sensors import sensor_kernel
 from hydrasim.components.sources import (chirp_kernel, constant_kernel, pulse_kernel, ramp_kernel,
                                          sine_kernel, step_kernel, table_kernel)
@@ -36,7 +37,7 @@ KERNELS = (
     pid_kernel, gain_kernel, sum_kernel, integrator_kernel,
     sensor_kernel,
     constant_kernel, step_kernel, ramp_kernel, sine_kernel, chirp_kernel, table_kernel,
-    plug_kernel, pulse_kernel, linkage_pose_kernel, linkage_dynamics_kernel,
+    plug_kernel, pulse_kernel, linkage_pose_kernel, linkage_dynamics_kernel, soil_kernel,
 )
 
 
@@ -117,6 +118,8 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I):
             linkage_pose_kernel(t, y, yp, res, w, p, i)
         elif c == 31:
             linkage_dynamics_kernel(t, y, yp, res, w, p, i)
+        elif c == 32:
+            soil_kernel(t, y, yp, res, w, p, i)
 
 
 # node kinds

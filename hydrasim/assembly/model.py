@@ -387,6 +387,10 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
     for cname in order:                 # a post kernel sums what acts on its nodes
         if type(comps[cname]).post_kernel is None:
             continue
+        for p in comps[cname].post_inputs:
+            src = src_of.get((cname, p))
+            if src is not None:
+                reads[cname] |= reads.get(src[0], set())
         for p in comps[cname].ports:
             i = port_node.get((cname, p.name))
             if i is None:
@@ -468,8 +472,9 @@ def _evaluation_order(circuit, comps, port_node, drivers, add) -> list[str]:
     g = nx.DiGraph()
     g.add_nodes_from(comps)
     for src, dst, _ in circuit.signals:
-        if src[1] not in comps[src[0]].state_outputs:
-            g.add_edge(src[0], dst[0])
+        if src[1] in comps[src[0]].state_outputs or dst[1] in comps[dst[0]].post_inputs:
+            continue
+        g.add_edge(src[0], dst[0])
     members: dict[int, list[str]] = {}
     for (cname, _), i in port_node.items():
         members.setdefault(i, []).append(cname)

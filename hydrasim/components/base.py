@@ -115,6 +115,9 @@ class Component:
     #: a second kernel evaluated after every other component (e.g. a mechanism
     #: that drives its nodes first and sums the forces on them last)
     post_kernel: ClassVar[Any] = None
+    #: signal inputs read only by the post kernel: their producers may depend
+    #: on what the main kernel computes without forming a loop
+    post_inputs: ClassVar[tuple[str, ...]] = ()
     #: ports whose across variable (pressure, position) this component sets
     drives: ClassVar[tuple[str, ...]] = ()
     #: ports to which this component attaches capacitance (volume or mass)

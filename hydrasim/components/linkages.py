@@ -8,8 +8,8 @@ import os
 import numpy as np
 from numba import njit
 
-from hydrasim.components.base import (SIGNAL_IN, TRANSLATIONAL, Component, Output, Param, Port,
-                                      State, register)
+from hydrasim.components.base import (SIGNAL_IN, SIGNAL_OUT, TRANSLATIONAL, Component, Output,
+                                      Param, Port, State, register)
 from hydrasim.mechanics import kinematics as K
 from hydrasim.mechanics.kinematics import NG
 
@@ -20,8 +20,8 @@ JOINTS = ("boom", "arm", "bucket")
 def linkage_pose_kernel(t, y, yp, res, w, P, I):
     """Cylinder positions and speeds from the joint state (runs first: the
     linkage drives its cylinder nodes)."""
-    s = I[5]
-    o = I[6]
+    s = I[10]
+    o = I[11]
     G = P[:NG]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
@@ -33,17 +33,20 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
             w[n + 1] = J[j] * qd[j]
         w[o + j] = q[j]
         w[o + 3 + j] = L[j]
-    x, z, _ = K.tooth_tip(G, q)
-    w[o + 6] = x
-    w[o + 7] = z
+    x, z, Jt = K.tooth_tip(G, q)
+    w[I[5]] = x
+    w[I[6]] = z
+    w[I[7]] = Jt[0, 0] * qd[0] + Jt[0, 1] * qd[1] + Jt[0, 2] * qd[2]
+    w[I[8]] = Jt[1, 0] * qd[0] + Jt[1, 1] * qd[1] + Jt[1, 2] * qd[2]
+    w[I[9]] = q[0] + q[1] + q[2]
 
 
 @njit(cache=True)
 def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     """M(q) qdd + h(q, qd) = g(q) + J^T F - c qd (runs last: reads the forces
     the cylinders put on their nodes)."""
-    s = I[5]
-    o = I[6]
+    s = I[10]
+    o = I[11]
     G = P[:NG]
     damping = P[NG:NG + 3]
     payload = P[NG + 3]
@@ -68,7 +71,7 @@ def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
         tau = f * J[j]
         tau_tip = Jt[0, j] * fx + Jt[1, j] * fz
         res[s + 3 + j] = acc + h[j] - g[j] - tau - tau_tip + damping[j] * qd[j]
-        w[o + 8 + j] = tau
+        w[o + 6 + j] = tau
 
 
 @register
@@ -77,7 +80,10 @@ class ExcavatorLinkage(Component):
     to its three cylinders.
 
     Ports: ``tip_fx``, ``tip_fz`` (signal in, N, optional: an external force
-    on the bucket at the tooth tip, e.g. from the soil); ``boom_cyl``,
+    on the bucket at the tooth tip, e.g. from the soil); ``tip_x``,
+    ``tip_z`` [m], ``tip_vx``, ``tip_vz`` [m/s], ``bucket_abs`` [rad]
+    (signal out: tooth tip position and velocity in the machine frame, the
+    bucket's absolute angle); ``boom_cyl``,
     ``arm_cyl``, ``bucket_cyl`` (translational): join
     each to the rod port of its cylinder(s). The linkage drives these nodes:
     a cylinder's position is ``x = L_i(q_i) - L_retracted,i`` and its
@@ -103,7 +109,7 @@ class ExcavatorLinkage(Component):
     ``h`` the centripetal and Coriolis forces, ``g`` gravity.
     Outputs: ``boom_angle``, ``arm_angle``, ``bucket_angle`` [rad];
     ``boom_cyl_length``, ``arm_cyl_length``, ``bucket_cyl_length`` [m]
-    (pin to pin); ``tip_x``, ``tip_z`` [m] (machine frame);
+    (pin to pin);
     ``tau_boom``, ``tau_arm``, ``tau_bucket`` [N*m] (cylinder torques).
     """
     type_name = "excavator_linkage"
@@ -111,7 +117,12 @@ class ExcavatorLinkage(Component):
              Port("arm_cyl", TRANSLATIONAL, "arm cylinder rod"),
              Port("bucket_cyl", TRANSLATIONAL, "bucket cylinder rod"),
              Port("tip_fx", SIGNAL_IN, "external force at the tooth tip, x [N]", "tip_force_x"),
-             Port("tip_fz", SIGNAL_IN, "external force at the tooth tip, z [N]", "tip_force_z"))
+             Port("tip_fz", SIGNAL_IN, "external force at the tooth tip, z [N]", "tip_force_z"),
+             Port("tip_x", SIGNAL_OUT, "tooth tip x, machine frame [m]"),
+             Port("tip_z", SIGNAL_OUT, "tooth tip z, machine frame [m]"),
+             Port("tip_vx", SIGNAL_OUT, "tooth tip velocity x [m/s]"),
+             Port("tip_vz", SIGNAL_OUT, "tooth tip velocity z [m/s]"),
+             Port("bucket_abs", SIGNAL_OUT, "bucket x axis from the horizontal [rad]"))
     params = (Param("file", "", None, "linkage YAML file", kind="str"),
               Param("boom_angle_init", "rad", 0.0, "initial boom angle"),
               Param("arm_angle_init", "rad", -1.5, "initial arm angle"),
@@ -129,12 +140,12 @@ class ExcavatorLinkage(Component):
               State("w_bucket", "rad/s", "diff", 1.0, "bucket angular speed"))
     outputs = tuple([Output(f"{j}_angle", "rad") for j in JOINTS]
                     + [Output(f"{j}_cyl_length", "m") for j in JOINTS]
-                    + [Output("tip_x", "m"), Output("tip_z", "m")]
                     + [Output(f"tau_{j}", "N*m") for j in JOINTS])
     drives = ("boom_cyl", "arm_cyl", "bucket_cyl")
     free_to_ground = ("boom_cyl", "arm_cyl", "bucket_cyl")
     kernel = linkage_pose_kernel
     post_kernel = linkage_dynamics_kernel
+    post_inputs = ("tip_fx", "tip_fz")
     linkage = None
 
     def bind(self, base_dir: str | None) -> list[tuple[str, str]]:

@@ -1,0 +1,135 @@
+"""Soil resistance on the bucket: the Fundamental Earthmoving Equation at
+the tooth tip (see :mod:`hydrasim.soil.fee`)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hydrasim.components.base import (SIGNAL_IN, SIGNAL_OUT, Component, Output, Param, Port,
+                                      State, register)
+from hydrasim.numerics import smooth_clip, smooth_pos, table
+
+GRAV = 9.81
+
+
+@njit(cache=True)
+def _fee_force(d, wdt, rho, beta, phi, delta, c, gam, vs):
+    cb = math.cos(beta) / math.sin(beta)
+    cbp = math.cos(beta + phi) / math.sin(beta + phi)
+    cr = math.cos(rho) / math.sin(rho)
+    D = math.cos(rho + delta) + math.sin(rho + delta) * cbp
+    n_w = (cr + cb) / (2.0 * D)
+    n_c = (1.0 + cb * cbp) / D
+    n_q = (cr + cb) / D
+    return d * d * wdt * gam * GRAV * n_w + c * wdt * d * n_c + vs * gam * GRAV * n_q
+
+
+@njit(cache=True)
+def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs):
+    """Least force over the failure angle (golden-section search) [N]."""
+    lo = 1e-3
+    hi = min(math.pi - phi - rho - delta, 89.0 * math.pi / 180.0) - 1e-6
+    if hi <= lo:
+        hi = lo + 1e-3
+    g = 0.6180339887498949
+    a, b = lo, hi
+    x1 = b - g * (b - a)
+    x2 = a + g * (b - a)
+    f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs)
+    f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs)
+    for _ in range(40):
+        if f1 < f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - g * (b - a)
+            f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + g * (b - a)
+            f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs)
+    return min(f1, f2)
+
+
+@njit(cache=True)
+def soil_kernel(t, y, yp, res, w, P, I):
+    x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
+    s = I[7]
+    o = I[8]
+    phi, delta, c, gam, wdt, cap, tooth, v_eps = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7]
+    n = int(P[8])
+    tx = P[9:9 + n]
+    tz = P[9 + n:9 + 2 * n]
+    depth = smooth_pos(table(tx, tz, x) - z, 1e-3)
+    # rake: inclination of the tooth axis from the horizontal, 15..90 deg
+    rho = smooth_clip(math.asin(min(1.0, abs(math.sin(th + tooth)))), 0.26, 1.5708, 0.02)
+    vs = y[s]
+    speed = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
+    f = 0.0
+    if depth > 0.0:
+        f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, min(max(vs, 0.0), cap))
+    fx = -f * vx / speed
+    fz = -f * vz / speed
+    w[I[5]] = fx
+    w[I[6]] = fz
+    fill = smooth_clip(1.0 - vs / cap, 0.0, 1.0, 0.02)
+    res[s] = yp[s] - wdt * depth * (speed - v_eps) * fill
+    w[o] = depth
+    w[o + 1] = rho
+    w[o + 2] = f
+
+
+@register
+class FEESoil(Component):
+    """Soil resistance on the bucket by the Fundamental Earthmoving Equation.
+
+    Ports: ``tip_x``, ``tip_z``, ``tip_vx``, ``tip_vz``, ``bucket_abs``
+    (signal in: from an ``excavator_linkage``); ``fx``, ``fz`` (signal out,
+    N: join to the linkage's ``tip_fx``, ``tip_fz``).
+    States: ``swept_volume`` V_s [m^3] (differential).
+    Parameters: ``phi`` soil friction angle, ``delta`` soil-tool friction
+    angle [rad]; ``cohesion`` c [Pa]; ``density`` gamma [kg/m^3];
+    ``width`` w [m]; ``capacity`` [m^3] (heaped bucket volume, caps V_s);
+    ``terrain_x``, ``terrain_z`` [m] (surface profile before the dig,
+    machine frame); ``tooth_angle`` [rad] (tooth axis in the bucket frame);
+    ``speed_smoothing`` v_eps [m/s] (0.02).
+    Equations::
+
+        d = max(z_surface(x_tip) - z_tip, 0)          (depth of the tip)
+        rho = asin|sin(bucket_abs + tooth_angle)|      (tooth from horizontal, 15..90 deg)
+        F = min over beta of  d^2 w gamma g N_w + c w d N_c + V_s gamma g N_q
+        (F_x, F_z) = -F v / sqrt(|v|^2 + v_eps^2)      (opposes the tip's motion)
+        dV_s/dt = w d |v| (1 - V_s / capacity)
+
+    Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N].
+    """
+    type_name = "fee_soil"
+    ports = (Port("tip_x", SIGNAL_IN), Port("tip_z", SIGNAL_IN), Port("tip_vx", SIGNAL_IN),
+             Port("tip_vz", SIGNAL_IN), Port("bucket_abs", SIGNAL_IN),
+             Port("fx", SIGNAL_OUT, "soil force on the tip x [N]"),
+             Port("fz", SIGNAL_OUT, "soil force on the tip z [N]"))
+    params = (Param("phi", "rad", None, "soil internal friction angle", "positive"),
+              Param("delta", "rad", None, "soil-tool friction angle", "nonnegative"),
+              Param("cohesion", "Pa", 0.0, "cohesion", "nonnegative"),
+              Param("density", "kg/m^3", 1700.0, "soil unit mass", "positive"),
+              Param("width", "m", None, "bucket width", "positive"),
+              Param("capacity", "m^3", 1.0, "bucket heaped capacity", "positive"),
+              Param("terrain_x", "m", None, "terrain profile x", kind="table"),
+              Param("terrain_z", "m", None, "terrain profile z", kind="table"),
+              Param("tooth_angle", "rad", 0.0, "tooth axis in the bucket frame"),
+              Param("speed_smoothing", "m/s", 0.02, "speed rounding at rest", "positive"))
+    states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
+    outputs = (Output("depth", "m"), Output("rake", "rad"), Output("force", "N"))
+    kernel = soil_kernel
+
+    def validate(self):
+        tx, tz = self["terrain_x"], self["terrain_z"]
+        if tx.size != tz.size or tx.size < 2 or np.any(np.diff(tx) <= 0):
+            return [("terrain_x", "terrain_x must increase and have as many values as terrain_z")]
+        return []
+
+    def pack(self, fluid):
+        tx, tz = self["terrain_x"], self["terrain_z"]
+        return [self["phi"], self["delta"], self["cohesion"], self["density"], self["width"],
+                self["capacity"], self["tooth_angle"], self["speed_smoothing"],
+                float(tx.size)] + list(tx) + list(tz)
