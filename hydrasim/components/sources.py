@@ -56,6 +56,19 @@ class Step(Component):
         return [self["initial"], self["final"], self["time"]]
 
 
+class _Window(Component):
+    """A source that changes between ``t_start`` and ``t_end`` (both exact
+    breakpoints of the solver)."""
+
+    def validate(self):
+        if self["t_end"] <= self["t_start"]:
+            return [("t_end", "t_end must be after t_start")]
+        return []
+
+    def breakpoints(self):
+        return [self["t_start"], self["t_end"]]
+
+
 @njit(cache=True)
 def ramp_kernel(t, y, yp, res, w, P, I):
     t0, t1 = P[2], P[3]
@@ -69,7 +82,7 @@ def ramp_kernel(t, y, yp, res, w, P, I):
 
 
 @register
-class Ramp(Component):
+class Ramp(_Window):
     """Ramp from ``initial`` at ``t_start`` to ``final`` at ``t_end``, constant
     outside: ``out = initial + (final - initial) (t - t_start)/(t_end - t_start)``."""
     type_name = "ramp"
@@ -79,14 +92,6 @@ class Ramp(Component):
               Param("t_start", "s", 0.0, "ramp start", "nonnegative"),
               Param("t_end", "s", 1.0, "ramp end", "nonnegative"))
     kernel = ramp_kernel
-
-    def validate(self):
-        if self["t_end"] <= self["t_start"]:
-            return [("t_end", "t_end must be after t_start")]
-        return []
-
-    def breakpoints(self):
-        return [self["t_start"], self["t_end"]]
 
     def pack(self, fluid):
         return [self["initial"], self["final"], self["t_start"], self["t_end"]]
@@ -209,7 +214,7 @@ def pulse_kernel(t, y, yp, res, w, P, I):
 
 
 @register
-class Pulse(Component):
+class Pulse(_Window):
     """Rectangular pulse: ``out = base + amplitude`` for t_start <= t < t_end,
     ``base`` otherwise (exact edges: the solver restarts at both)."""
     type_name = "pulse"
@@ -219,14 +224,6 @@ class Pulse(Component):
               Param("t_start", "s", 0.0, "pulse start", "nonnegative"),
               Param("t_end", "s", None, "pulse end", "nonnegative"))
     kernel = pulse_kernel
-
-    def validate(self):
-        if self["t_end"] <= self["t_start"]:
-            return [("t_end", "t_end must be after t_start")]
-        return []
-
-    def breakpoints(self):
-        return [self["t_start"], self["t_end"]]
 
     def pack(self, fluid):
         return [self["base"], self["amplitude"], self["t_start"], self["t_end"]]

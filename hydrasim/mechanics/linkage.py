@@ -55,18 +55,19 @@ class Linkage:
                 errs.add(f"linkage: {section}.{key}: {exc}")
                 return [0.0] * n
 
+        def link_length(section, key):
+            """Length of a link whose far pin defines its frame's x axis."""
+            p = pt(section, key)
+            if abs(p[1]) > 1e-9:
+                errs.add(f"linkage: {section}.{key} must lie on the {section} x axis ([l, 0])")
+            return math.hypot(*p)
+
         G[0:2] = pt("base", "boom_foot")
         G[2:4] = pt("base", "boom_cyl_base")
-        b1 = pt("boom", "arm_pin")
-        G[4] = math.hypot(*b1)
-        if abs(b1[1]) > 1e-9:
-            errs.add("linkage: boom.arm_pin must lie on the boom x axis ([l, 0])")
+        G[4] = link_length("boom", "arm_pin")
         G[5:7] = pt("boom", "boom_cyl_rod")
         G[7:9] = pt("boom", "arm_cyl_base")
-        b2 = pt("arm", "bucket_pin")
-        G[9] = math.hypot(*b2)
-        if abs(b2[1]) > 1e-9:
-            errs.add("linkage: arm.bucket_pin must lie on the arm x axis ([l, 0])")
+        G[9] = link_length("arm", "bucket_pin")
         G[10:12] = pt("arm", "arm_cyl_rod")
         G[12:14] = pt("arm", "bucket_cyl_base")
         G[14:16] = pt("arm", "rocker_pivot")
