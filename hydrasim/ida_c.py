@@ -28,9 +28,9 @@ from numba.extending import intrinsic
 
 from hydrasim.assembly import dispatch
 
-IDA_NORMAL, IDA_ONE_STEP = 1, 2
+IDA_ONE_STEP = 2
 IDA_YA_YDP_INIT = 1
-IDA_SUCCESS, IDA_TSTOP_RETURN = 0, 1
+IDA_TSTOP_RETURN = 1
 
 # user_data header layout (int64 words)
 H_N, H_W, H_NW, H_F, H_NF, H_I, H_NI, H_VOFF, H_MOFF = range(9)

@@ -37,12 +37,6 @@ def smooth_pos(x, eps):
 
 
 @njit(cache=True)
-def smooth_sign(x, eps):
-    """sign(x) rounded over width eps: ``tanh(x / eps)``."""
-    return math.tanh(x / eps)
-
-
-@njit(cache=True)
 def smooth_clip(x, lo, hi, eps):
     """x limited to [lo, hi] with C^1 corners of half-width eps (exact
     inside [lo + eps, hi - eps] and outside the corners)."""

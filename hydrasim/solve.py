@@ -39,7 +39,6 @@ class _Residual:
         self.w = np.zeros(model.nw)
         self.arrays = model.arrays
         self.t_hold = math.inf
-        self.calls = 0
 
     def __call__(self, t, y, yp, res):
         self.f(t if t < self.t_hold else self.t_hold, y, yp, res, self.w, *self.arrays)

@@ -106,12 +106,3 @@ def describe(unit: str) -> str:
     ex = examples.get(unit)
     u = "a pure number" if unit in ("1", "-", "") else f"a value in {unit}"
     return f"{u} (e.g. {ex})" if ex and unit not in ("1", "-", "") else u
-
-
-def is_dimension(value: str, unit: str) -> bool:
-    """True if the quantity string has the dimension of ``unit``."""
-    try:
-        to_si(value, unit)
-        return True
-    except UnitError:
-        return False

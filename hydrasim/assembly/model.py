@@ -66,41 +66,9 @@ class Model:
         """F(t, y, y') into res (the IDA callback)."""
         dispatch.residual(t, y, yp, res, self._w, *self.arrays)
 
-    def work(self, t, y, yp) -> np.ndarray:
-        """The work vector (node values, flows, outputs) at one point."""
-        res = np.empty(self.n)
-        w = np.empty(self.nw)
-        dispatch.residual(t, np.asarray(y, float), np.asarray(yp, float), res, w, *self.arrays)
-        return w
-
     def observe(self, ts, ys, yps) -> np.ndarray:
         return dispatch.observe(np.ascontiguousarray(ts, float), np.ascontiguousarray(ys, float),
                                 np.ascontiguousarray(yps, float), self.nw, *self.arrays)
-
-    def sparsity(self, n_points: int = 3, seed: int = 0) -> np.ndarray:
-        """Structural pattern of dF/dy + dF/dy' by perturbation at random
-        states near y0 (boolean n x n)."""
-        rng = np.random.default_rng(seed)
-        n = self.n
-        pat = np.zeros((n, n), bool)
-        res0 = np.empty(n)
-        res1 = np.empty(n)
-        scale = np.maximum(np.abs(self.y0), self.atol_scale)
-        for _ in range(n_points):
-            y = self.y0 + scale * rng.uniform(-0.3, 0.3, n)
-            yp = scale * rng.uniform(-1, 1, n)
-            t = float(rng.uniform(0, 1e-3))
-            self.residual(t, y, yp, res0)
-            for j in range(n):
-                h = 1e-7 * scale[j]
-                for vec in (y, yp):
-                    old = vec[j]
-                    vec[j] = old + h
-                    self.residual(t, y, yp, res1)
-                    vec[j] = old
-                    d = res1 != res0
-                    pat[:, j] |= d | ~np.isfinite(res1)
-        return pat
 
 
 def _loc(circuit: Circuit, comp: str) -> Location:

@@ -33,6 +33,7 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
             w[n + 1] = J[j] * qd[j]
         w[o + j] = q[j]
         w[o + 3 + j] = L[j]
+        w[o + 9 + j] = J[j]          # moment arm, reused by the dynamics kernel
     x, z, Jt = K.tooth_tip(G, q)
     w[I[5]] = x
     w[I[6]] = z
@@ -55,7 +56,7 @@ def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
     qdd = yp[s + 3:s + 6]
-    L, J = K.cylinder_lengths(G, q)
+    J = w[o + 9:o + 12]              # moment arms from the pose kernel (same call)
     M, h, g = K.dynamics(G, q, qd, payload)
     _, _, Jt = K.tooth_tip(G, q)
     for j in range(3):
@@ -110,7 +111,9 @@ class ExcavatorLinkage(Component):
     Outputs: ``boom_angle``, ``arm_angle``, ``bucket_angle`` [rad];
     ``boom_cyl_length``, ``arm_cyl_length``, ``bucket_cyl_length`` [m]
     (pin to pin);
-    ``tau_boom``, ``tau_arm``, ``tau_bucket`` [N*m] (cylinder torques).
+    ``tau_boom``, ``tau_arm``, ``tau_bucket`` [N*m] (cylinder torques);
+    ``boom_moment_arm``, ``arm_moment_arm``, ``bucket_moment_arm`` [m/rad]
+    (dL/dq of each cylinder).
     """
     type_name = "excavator_linkage"
     ports = (Port("boom_cyl", TRANSLATIONAL, "boom cylinder rod"),
@@ -140,7 +143,8 @@ class ExcavatorLinkage(Component):
               State("w_bucket", "rad/s", "diff", 1.0, "bucket angular speed"))
     outputs = tuple([Output(f"{j}_angle", "rad") for j in JOINTS]
                     + [Output(f"{j}_cyl_length", "m") for j in JOINTS]
-                    + [Output(f"tau_{j}", "N*m") for j in JOINTS])
+                    + [Output(f"tau_{j}", "N*m") for j in JOINTS]
+                    + [Output(f"{j}_moment_arm", "m/rad") for j in JOINTS])
     drives = ("boom_cyl", "arm_cyl", "bucket_cyl")
     free_to_ground = ("boom_cyl", "arm_cyl", "bucket_cyl")
     kernel = linkage_pose_kernel
