@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 import hydrasim  # noqa: E402
 from hydrasim.assembly import assemble  # noqa: E402
+from hydrasim.assembly.jacobian import plan_for  # noqa: E402
 from hydrasim.solve import warm_up  # noqa: E402
 
 # (name, circuit file, simulated time [s] or None for the file's, traces for the error check)
@@ -38,6 +39,10 @@ CASES = [
      "data/excavator-field/boom_updown.csv", ["att.boom_angle", "boom_cyl.p_cap"]),
     ("20 t excavator, arm_inout log (18 s)", "circuits/excavator_20t.yaml",
      "data/excavator-field/arm_inout.csv", ["att.arm_angle", "arm_cyl.p_cap"]),
+    ("20 t excavator, bucket_curldump log", "circuits/excavator_20t.yaml",
+     "data/excavator-field/bucket_curldump.csv", ["att.bucket_angle", "bucket_cyl.p_cap"]),
+    ("20 t excavator, boom_bucket_combined log", "circuits/excavator_20t.yaml",
+     "data/excavator-field/boom_bucket_combined.csv", ["att.boom_angle", "boom_cyl.p_cap"]),
 ]
 # Hopsan 2.24 times from the reference README (SimulationTime, hopsancli wall)
 PEERS = [
@@ -94,13 +99,14 @@ def bench(path, t_end, traces, repeat, rtol):
     return {"t_sim": float(r.t[-1]), "wall": statistics.median(walls),
             "wall_all": statistics.median(walls_all), "jit": jit, "steps": r.stats["steps"],
             "nfev": r.stats["nfev"], "njev": r.stats["njev"], "n": model.n,
+            "jac_calls": r.stats["njev"] * (plan_for(model).n_groups + 1),
             "rtol": r.stats["rtol"], "err": max(err.values())}
 
 
 def row(name, b, extra=""):
     return (f"| {name} | {b['n']} | {b['rtol']:g} | {b['t_sim']:g} | {b['wall'] * 1e3:.1f} | "
             f"{b['wall_all'] * 1e3:.1f} | {b['t_sim'] / b['wall']:.0f}x | {b['steps']} | "
-            f"{b['nfev']} | {b['njev']} | {b['err']:.1e} |{extra}")
+            f"{b['nfev']} + {b['jac_calls']} | {b['njev']} | {b['err']:.1e} |{extra}")
 
 
 def main(argv=None):
@@ -111,7 +117,8 @@ def main(argv=None):
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     args = ap.parse_args(argv)
     head = ("| case | states | rtol | simulated [s] | wall, solve [ms] | wall, + all traces [ms] "
-            "| real-time factor | IDA steps | residual calls | Jacobians | max error / range |")
+            "| real-time factor | IDA steps | residual calls (steps + Jacobians) | Jacobians "
+            "| max error / range |")
     sep = "|" + "---|" * (head.count("|") - 1)
     out = [f"machine: {machine()}", f"median of {args.repeat} runs after a warm-up", "", head, sep]
     jits = []

@@ -19,6 +19,7 @@ def configure_cache() -> str:
     pkg = pathlib.Path(__file__).resolve().parent
     h = hashlib.sha1()
     kernel_sources = [pkg / "numerics.py", pkg / "fluid.py", pkg / "assembly" / "dispatch.py",
+                      pkg / "assembly" / "jacobian.py",
                       pkg / "ida_c.py", *sorted((pkg / "mechanics").glob("*.py")),
                       *sorted((pkg / "components").glob("*.py"))]
     for f in kernel_sources:

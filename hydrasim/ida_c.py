@@ -27,6 +27,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from hydrasim.assembly import dispatch
+from hydrasim.assembly.jacobian import fd_jacobian
 
 IDA_ONE_STEP = 2
 IDA_YA_YDP_INIT = 1
@@ -62,6 +63,57 @@ def _addr(typingctx, ptr):
     return types.int64(types.voidptr), codegen
 
 
+@intrinsic
+def _ida_solve(typingctx, fn, mem, tout, tret, yy, yp, itask):
+    """Call ``IDASolve`` (at address ``fn``) from compiled code:
+    ``IDASolve(mem, tout, &tret, yy, yp, itask)``, pointers given as int64."""
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+        f_, mem_, tout_, tret_, yy_, yp_, itask_ = args
+        i8p = ir.IntType(8).as_pointer()
+        dbl = ir.DoubleType()
+        fnty = ir.FunctionType(ir.IntType(32), [i8p, dbl, dbl.as_pointer(), i8p, i8p,
+                                                ir.IntType(32)])
+        f = builder.inttoptr(f_, fnty.as_pointer())
+        return builder.call(f, [builder.inttoptr(mem_, i8p), tout_,
+                                builder.inttoptr(tret_, dbl.as_pointer()),
+                                builder.inttoptr(yy_, i8p), builder.inttoptr(yp_, i8p), itask_])
+    sig = types.int32(types.int64, types.int64, types.float64, types.int64, types.int64,
+                      types.int64, types.int32)
+    return sig, codegen
+
+
+# status of _step_loop
+DONE, PAUSED, FAILED, STALLED, TOO_MANY = range(5)
+
+
+@njit(cache=True)
+def _step_loop(fn, mem, b, tret_addr, yy, yp, y, dy, ts, ys, yps, k, max_steps):
+    """IDA one step at a time until ``b``, storing every step at ``ts[k]``,
+    ``ys[k]``, ``yps[k]``; returns (k, flag, status). It pauses (status
+    PAUSED) when the buffers are full, so the caller can give it new ones
+    (and an interrupt is seen between buffers)."""
+    tret = numba_carray_f64(tret_addr, 1)
+    cap = ts.shape[0]
+    flag = 0
+    while True:
+        if k >= cap:
+            return k, flag, PAUSED
+        flag = _ida_solve(fn, mem, b, tret_addr, yy, yp, np.int32(IDA_ONE_STEP))
+        if flag < 0:
+            return k, flag, FAILED
+        ts[k] = tret[0]
+        ys[k, :] = y
+        yps[k, :] = dy
+        k += 1
+        if flag == IDA_TSTOP_RETURN or tret[0] >= b:
+            return k, flag, DONE
+        if k > 60 and ts[k - 1] == ts[k - 51]:
+            return k, flag, STALLED
+        if k > max_steps:
+            return k, flag, TOO_MANY
+
+
 @njit(cache=True)
 def numba_carray_i64(addr, n):
     return carray(_i64_ptr(addr), (n,))
@@ -93,7 +145,7 @@ def _model(h):
 
 @njit(cache=True)
 def _unpack(F, I):
-    # F: [t_hold, fluid(8), scale(n), P...];  I: [n, nh, nm, ns, na, nk, nP, nI, groups..]
+    # F: [t_hold, fluid(8), scale(n), P...];  I: [n, nh, nm, ns, na, nk, nP, nI, n_plan, 0, ..., Jacobian plan]
     n = I[0]
     nh = I[1]
     nm = I[2]
@@ -102,8 +154,7 @@ def _unpack(F, I):
     nk = I[5]
     nP = I[6]
     nI = I[7]
-    ng = I[8]
-    nr = I[9]
+    npl = I[8]
     k = 10
     hyd = I[k:k + 3 * nh].reshape((nh, 3))
     k += 3 * nh
@@ -121,17 +172,11 @@ def _unpack(F, I):
     k += nk + 1
     Ic = I[k:k + nI]
     k += nI
-    gptr = I[k:k + ng + 1]
-    k += ng + 1
-    gcols = I[k:k + n]
-    k += n
-    rptr = I[k:k + n + 1]
-    k += n + 1
-    ridx = I[k:k + nr]
+    plan = I[k:k + npl]
     fl = F[1:9]
     scale = F[9:9 + n]
     P = F[9 + n:9 + n + nP]
-    return n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P
+    return n, hyd, mech, sout, acc, kid, poff, ioff, Ic, plan, fl, scale, P
 
 
 RES_SIG = types.int32(types.float64, types.voidptr, types.voidptr, types.voidptr, types.voidptr)
@@ -151,7 +196,7 @@ def _vectors(h, n, yy, yp, rr):
 def _res_c(t, yy, yp, rr, ud):
     h = numba_carray_i64(_addr(ud), HEADER)
     w, F, I = _model(h)
-    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
+    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, plan, fl, scale, P = _unpack(F, I)
     y, dy, r = _vectors(h, n, yy, yp, rr)
     th = F[0]
     dispatch.residual(t if t < th else th, y, dy, r, w, fl, hyd, mech, sout, acc, kid, poff,
@@ -166,13 +211,13 @@ def _res_c(t, yy, yp, rr, ud):
 def _jac_c(t, cj, yy, yp, rr, jac, ud, t1, t2, t3):
     h = numba_carray_i64(_addr(ud), HEADER)
     w, F, I = _model(h)
-    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, gptr, gcols, rptr, ridx, fl, scale, P = _unpack(F, I)
+    n, hyd, mech, sout, acc, kid, poff, ioff, Ic, plan, fl, scale, P = _unpack(F, I)
     y, dy, r = _vectors(h, n, yy, yp, rr)
     # dense column-major storage: a C-order (n, n) view transposed is J[i, j]
     J = numba_carray_f64(_data(_addr(jac), h[H_MOFF]), n * n).reshape((n, n)).T
     th = F[0]
-    dispatch.dq_jacobian(t if t < th else th, y, dy, r, cj, J, w, scale, gptr, gcols, rptr,
-                         ridx, fl, hyd, mech, sout, acc, kid, poff, ioff, P, Ic)
+    fd_jacobian(t if t < th else th, y, dy, cj, J, w, scale, plan, fl, hyd, mech, sout, acc,
+                kid, poff, ioff, P, Ic)
     return 0
 
 
@@ -225,6 +270,10 @@ class _Lib:
         f("ida", "IDASetStopTime", i, vp, d)
         f("ida", "IDASetLinearSolver", i, vp, vp, vp)
         f("ida", "IDASetJacFn", i, vp, vp)
+        f("ida", "IDASetDeltaCjLSetup", i, vp, d)
+        f("ida", "IDASetNonlinConvCoef", i, vp, d)
+        f("ida", "IDASetEtaFixedStepBounds", i, vp, d, d)
+        f("ida", "IDASetMaxNonlinIters", i, vp, i)
         f("ida", "IDACalcIC", i, vp, i, d)
         f("ida", "IDAGetConsistentIC", i, vp, vp, vp)
         f("ida", "IDASolve", i, vp, d, C.POINTER(d), vp, vp, i)
@@ -297,26 +346,20 @@ class Solver:
     compiled grouped finite differences). Use :meth:`segment` per interval
     between input breakpoints; call :meth:`close` (or use ``with``)."""
 
-    def __init__(self, model, rtol, atol, max_step=0.0, groups=None):
+    def __init__(self, model, rtol, atol, max_step=0.0):
         if not AVAILABLE:
             raise RuntimeError("the SUNDIALS C libraries of scikit-sundae were not found")
-        from hydrasim.assembly.model import column_groups
+        from hydrasim.assembly.jacobian import plan_for
         lib = LIB
         self.lib = lib
         self.n = n = model.n
         fl, hyd, mech, sout, acc, kid, poff, ioff, P, I = model.arrays
-        pat = model.pattern
-        groups = groups or column_groups(pat)
-        gptr = np.cumsum([0] + [len(g) for g in groups]).astype(np.int64)
-        gcols = np.array([j for g in groups for j in g], np.int64)
-        rows = [np.flatnonzero(pat[:, j]) for j in range(n)]
-        rptr = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
-        ridx = np.concatenate(rows).astype(np.int64) if n else np.zeros(0, np.int64)
+        self.plan = plan = plan_for(model)
         head = [n, len(hyd), len(mech), len(sout), len(acc), len(kid), len(P), len(I),
-                len(groups), len(ridx)]
+                len(plan.packed), 0]
         self.I = np.ascontiguousarray(np.concatenate(
             [np.array(head, np.int64), hyd.ravel(), mech.ravel(), sout.ravel(), acc.ravel(),
-             kid, poff, ioff, I, gptr, gcols, rptr, ridx]).astype(np.int64))
+             kid, poff, ioff, I, plan.packed]).astype(np.int64))
         self.F = np.ascontiguousarray(np.concatenate(
             [[np.inf], fl, model.atol_scale, P]).astype(np.float64))
         self.w = np.zeros(model.nw)
@@ -385,6 +428,16 @@ class Solver:
             self._check(lib.IDASetLinearSolver(self.mem, self.LS, self.A), "IDASetLinearSolver")
             self._check(lib.IDASetJacFn(self.mem, C.c_void_p(_jac_c.address)), "IDASetJacFn")
             self._check(lib.IDASetMaxNumSteps(self.mem, 10 ** 9), "IDASetMaxNumSteps")
+            import os as _os
+            if _os.environ.get("HS_DCJ"):
+                self._check(lib.IDASetDeltaCjLSetup(self.mem, float(_os.environ["HS_DCJ"])), "dcj")
+            if _os.environ.get("HS_NLC"):
+                self._check(lib.IDASetNonlinConvCoef(self.mem, float(_os.environ["HS_NLC"])), "nlc")
+            if _os.environ.get("HS_ETA"):
+                a_, b_ = map(float, _os.environ["HS_ETA"].split(","))
+                self._check(lib.IDASetEtaFixedStepBounds(self.mem, a_, b_), "eta")
+            if _os.environ.get("HS_MNI"):
+                self._check(lib.IDASetMaxNonlinIters(self.mem, int(_os.environ["HS_MNI"])), "mni")
             if self.max_step > 0:
                 self._check(lib.IDASetMaxStep(self.mem, self.max_step), "IDASetMaxStep")
             self.started = True
@@ -393,46 +446,43 @@ class Solver:
         self._check(lib.IDASetStopTime(self.mem, b), "IDASetStopTime", a)
         self._check(lib.IDACalcIC(self.mem, IDA_YA_YDP_INIT, a + ic_step), "IDACalcIC", a)
         self._check(lib.IDAGetConsistentIC(self.mem, self.yy, self.yp), "IDAGetConsistentIC", a)
-        cap = 1024
-        ts = np.empty(cap)
-        ys = np.empty((cap, self.n))
-        yps = np.empty((cap, self.n))
+        chunk = 4096
+        ts = np.empty(chunk)
+        ys = np.empty((chunk, self.n))
+        yps = np.empty((chunk, self.n))
         ts[0] = a
         ys[0] = self.y
         yps[0] = self.dy
+        parts = []                 # full buffers, in order
         k = 1
         tret = C.c_double(a)
-        solve, mem, yy, yp, ref = lib.IDASolve, self.mem, self.yy, self.yp, C.byref(tret)
-        y, dy = self.y, self.dy
+        fn = C.cast(lib.IDASolve, C.c_void_p).value
+        args = (self.mem.value, float(b), C.addressof(tret), self.yy, self.yp, self.y, self.dy)
         failure = None
         while True:
-            flag = solve(mem, b, ref, yy, yp, IDA_ONE_STEP)
-            if flag < 0:
+            k, flag, status = _step_loop(fn, *args, ts, ys, yps, k, max_steps - len(parts) * chunk)
+            if status == PAUSED:
+                parts.append((ts, ys, yps))
+                ts = np.empty(chunk)
+                ys = np.empty((chunk, self.n))
+                yps = np.empty((chunk, self.n))
+                k = 0
+                continue
+            if status == FAILED:
                 name = lib.IDAGetReturnFlagName(flag)
                 failure = IDAError("IDASolve", flag, name.decode() if name else str(flag),
                                    tret.value, self.suspects())
-                break
-            if k == cap:
-                cap *= 2
-                ts = np.resize(ts, cap)
-                ys = np.resize(ys, (cap, self.n))
-                yps = np.resize(yps, (cap, self.n))
-            ts[k] = tret.value
-            ys[k] = y
-            yps[k] = dy
-            k += 1
-            if flag == IDA_TSTOP_RETURN or tret.value >= b:
-                break
-            if k > 60 and ts[k - 1] == ts[k - 51]:
+            elif status == STALLED:
                 failure = IDAError("IDASolve", -1, "STEP_SIZE_ZERO (50 steps without progress: "
                                    "the equations are singular here)", tret.value,
                                    self.suspects())
-                break
-            if k > max_steps:
-                h = ts[k - 1] - ts[k - 2]
-                failure = IDAError("IDASolve", -1, f"TOO_MANY_STEPS ({max_steps} steps, last "
-                                   f"step {h:.3g} s)", tret.value, self.suspects())
-                break
+            elif status == TOO_MANY:
+                failure = IDAError("IDASolve", -1, f"TOO_MANY_STEPS ({max_steps} steps)",
+                                   tret.value, self.suspects())
+            break
+        parts.append((ts[:k], ys[:k], yps[:k]))
+        ts, ys, yps = (np.concatenate([p[q] for p in parts]) for q in range(3))
+        k = len(ts)
         self._stats()
         return ts[:k], ys[:k], yps[:k], failure
 

@@ -64,23 +64,48 @@ def table(xs, ys, x):
 
 
 @njit(cache=True)
+def table_uniform(x0, inv_dx, ys, x):
+    """:func:`table` on the uniform grid ``x0 + k / inv_dx`` (a field log's
+    time column): the interval is found by division instead of a search."""
+    n = ys.shape[0]
+    u = (x - x0) * inv_dx
+    if u <= 0.0:
+        return ys[0]
+    if u >= n - 1:
+        return ys[n - 1]
+    k = int(u)
+    f = u - k
+    return ys[k] + f * (ys[k + 1] - ys[k])
+
+
+@njit(cache=True)
 def end_stop_force(x, v, x_min, x_max, k, c, eps):
     """Penalty force of two end stops at x_min and x_max [N].
 
-    Penetration ``d_lo = smooth_pos(x_min - x)``, ``d_hi = smooth_pos(x - x_max)``;
-    ``F = k (d_lo - d_hi)`` pushes back into the stroke, and a damper ``c``
-    acts only while the body moves further into a stop (weighted by the
-    contact depth), so the stop absorbs the impact without holding the body
-    when the load pulls it away.
+    Penetration ``d_lo = smooth_pos(x_min - x)``, ``d_hi = smooth_pos(x - x_max)``,
+    speed into the stop ``v_in`` (``-v`` at the lower stop, ``v`` at the upper).
+    Per stop a spring and a damper weighted by the contact depth (Hunt and
+    Crossley's idea: the damping fades in with the penetration, so the force
+    is continuous at first contact), in both directions of motion, and the
+    stop only pushes::
+
+        F_n = max(k d + c d / (d + eps) v_in, 0)
+        F   = F_n,lo - F_n,hi
+
+    A body resting on a stop is damped (it does not ring on the stop spring),
+    and a load pulling it away is never held back.
     """
+    f = 0.0
     d_lo = smooth_pos(x_min - x, eps)
+    if d_lo > 0.0:
+        f_lo = k * d_lo - c * d_lo / (d_lo + eps) * v
+        if f_lo > 0.0:
+            f += f_lo
     d_hi = smooth_pos(x - x_max, eps)
-    f = k * (d_lo - d_hi)
-    if d_lo > 0.0 or d_hi > 0.0:
-        ev = 1e-4
-        v_in_lo = smooth_pos(-v, ev)      # speed towards the lower stop
-        v_in_hi = smooth_pos(v, ev)       # speed towards the upper stop
-        f += c * (d_lo / (d_lo + eps) * v_in_lo - d_hi / (d_hi + eps) * v_in_hi)
+    if d_hi > 0.0:
+        f_hi = k * d_hi + c * d_hi / (d_hi + eps) * v
+        if f_hi > 0.0:
+            f -= f_hi
     return f
 
 

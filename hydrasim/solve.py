@@ -49,24 +49,17 @@ class _Jacobian:
     (one Python call per Jacobian instead of one per column)."""
 
     def __init__(self, model: Model, fn: _Residual):
-        from hydrasim.assembly import dispatch
-        from hydrasim.assembly.model import column_groups
-        self.f = dispatch.dq_jacobian
+        from hydrasim.assembly.jacobian import fd_jacobian, plan_for
+        self.f = fd_jacobian
         self.fn = fn
-        pat = model.pattern
-        groups = column_groups(pat)
-        self.gptr = np.cumsum([0] + [len(g) for g in groups]).astype(np.int64)
-        self.gcols = np.array([j for g in groups for j in g], np.int64)
-        rows = [np.flatnonzero(pat[:, j]) for j in range(pat.shape[1])]
-        self.rptr = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
-        self.ridx = np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, np.int64)
+        self.plan = plan_for(model)
         self.scale = model.atol_scale.copy()
-        self.n_groups = len(groups)
+        self.n_groups = self.plan.n_groups
 
     def __call__(self, t, y, yp, res, cj, JJ):
         fn = self.fn
-        self.f(t if t < fn.t_hold else fn.t_hold, y, yp, res, cj, JJ, fn.w, self.scale,
-               self.gptr, self.gcols, self.rptr, self.ridx, *fn.arrays)
+        self.f(t if t < fn.t_hold else fn.t_hold, y, yp, cj, JJ, fn.w, self.scale,
+               self.plan.packed, *fn.arrays)
 
 
 def warm_up(model: Model) -> float:

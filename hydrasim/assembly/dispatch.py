@@ -49,11 +49,19 @@ def kernel_id(kernel) -> int:
 
 
 @njit(cache=True)
-def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I):
+def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec):
+    """Every component's kernel in evaluation order. With ``rptr`` not empty,
+    ``rec[m]`` also receives what component row ``k`` added to the shared
+    slot ``rslot[m]`` (m in ``rptr[k]:rptr[k+1]``): the per-component parts
+    of node flows, volumes and forces (for the Jacobian)."""
+    record = rptr.shape[0] > 0
     for k in range(kid.shape[0]):
         p = P[poff[k]:poff[k + 1]]
         i = I[ioff[k]:ioff[k + 1]]
         c = kid[k]
+        if record:
+            for m in range(rptr[k], rptr[k + 1]):
+                rec[m] = w[rslot[m]]
         if c == 0:
             tank_kernel(t, y, yp, res, w, p, i)
         elif c == 1:
@@ -120,6 +128,9 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I):
             linkage_dynamics_kernel(t, y, yp, res, w, p, i)
         elif c == 32:
             soil_kernel(t, y, yp, res, w, p, i)
+        if record:
+            for m in range(rptr[k], rptr[k + 1]):
+                rec[m] = w[rslot[m]] - rec[m]
 
 
 # node kinds
@@ -134,6 +145,26 @@ def residual(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I):
     same for mechanical nodes (y index of x; v follows); ``sout`` rows (w slot,
     y index): signals that are a state; ``acc`` rows (w flow slot, y index or
     -1, w output slot): boundary flows reported and integrated at the end."""
+    _node_values(y, w, fl, hyd, mech, sout)
+    none = kid[:0]                      # no recording
+    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, none, none, res)
+    _node_rows(y, yp, res, w, fl, hyd, mech, acc)
+
+
+@njit(cache=True)
+def residual_recording(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I,
+                       rptr, rslot, rec):
+    """:func:`residual`, recording the components' parts of shared slots
+    (see :func:`eval_components`)."""
+    _node_values(y, w, fl, hyd, mech, sout)
+    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec)
+    _node_rows(y, yp, res, w, fl, hyd, mech, acc)
+
+
+@njit(cache=True)
+def _node_values(y, w, fl, hyd, mech, sout):
+    """Clear the work vector; node pressures, positions, velocities and state
+    signals from the state vector."""
     w[:] = 0.0
     for k in range(sout.shape[0]):
         w[sout[k, 0]] = y[sout[k, 1]]
@@ -151,7 +182,11 @@ def residual(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I):
         if mech[k, 2] != DRIVEN:
             w[b] = y[iy]
             w[b + 1] = y[iy + 1]
-    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I)
+
+
+@njit(cache=True)
+def _node_rows(y, yp, res, w, fl, hyd, mech, acc):
+    """Boundary flows, then the node equations (volume and force balances)."""
     for k in range(acc.shape[0]):
         q = w[acc[k, 0]]
         w[acc[k, 2]] = q
@@ -189,37 +224,3 @@ def observe(ts, ys, yps, nw, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I):
         residual(ts[k], ys[k], yps[k], res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I)
         out[k, :] = w
     return out
-
-
-@njit(cache=True)
-def dq_jacobian(t, y, yp, res0, cj, JJ, w, scale, gptr, gcols, rows_ptr, rows_idx,
-                fl, hyd, mech, sout, acc, kid, poff, ioff, P, I):
-    """Dense Jacobian ``dF/dy + cj dF/dy'`` by grouped finite differences:
-    columns in one group share no row, so one residual call fills them all.
-
-    ``gptr/gcols``: the columns of each group; ``rows_ptr/rows_idx``: the
-    structurally non-zero rows of each column."""
-    n = y.shape[0]
-    yy = y.copy()
-    yyp = yp.copy()
-    r1 = np.empty(n)
-    inc = np.empty(n)
-    JJ[:, :] = 0.0
-    for g in range(gptr.shape[0] - 1):
-        for k in range(gptr[g], gptr[g + 1]):
-            j = gcols[k]
-            a = abs(y[j])
-            h = 1.4901161193847656e-08 * (a if a > scale[j] else scale[j])
-            if y[j] < 0.0:
-                h = -h
-            inc[j] = h
-            yy[j] = y[j] + h
-            yyp[j] = yp[j] + cj * h
-        residual(t, yy, yyp, r1, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I)
-        for k in range(gptr[g], gptr[g + 1]):
-            j = gcols[k]
-            for m in range(rows_ptr[j], rows_ptr[j + 1]):
-                i = rows_idx[m]
-                JJ[i, j] = (r1[i] - res0[i]) / inc[j]
-            yy[j] = y[j]
-            yyp[j] = yp[j]

@@ -54,6 +54,15 @@ class Model:
     breakpoints: list[float]
     _w: np.ndarray = field(init=False, repr=False)
     pattern: np.ndarray = field(init=False, repr=False, default=None)
+    #: for the Jacobian (hydrasim.assembly.jacobian): states each component
+    #: reads (and, where narrower, each own state's equation), the component of each kernel row, (port, node index, gives the
+    #: node volume or mass) per physical port, (first index, count) of each
+    #: component's own states
+    reads: dict = field(init=False, repr=False, default=None)
+    row_reads: dict = field(init=False, repr=False, default=None)
+    kernel_owner: list = field(init=False, repr=False, default=None)
+    port_nodes: dict = field(init=False, repr=False, default=None)
+    state_base: dict = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
         self._w = np.zeros(self.nw)
@@ -241,7 +250,7 @@ def assemble(circuit: Circuit) -> Model:
         index[cname] = idx
 
     order = _evaluation_order(circuit, comps, port_node, drivers, add)
-    reads, writes = _dependencies(circuit, comps, order, port_node, infos, state_base, src_of)
+    reads, writes, row_reads = _dependencies(circuit, comps, order, port_node, infos, state_base, src_of)
     errs.raise_if_any(f"circuit {circuit.name!r} is not well posed")
 
     kid, poff, ioff, P, I = [], [0], [0], [], []
@@ -277,6 +286,13 @@ def assemble(circuit: Circuit) -> Model:
                   np.array(scale, float), np.array(y0, float), nw, outputs, infos, order,
                   arrays, bps)
     model.pattern = _pattern(len(names), infos, reads, writes)
+    model.reads = {c: sorted(r) for c, r in reads.items()}
+    model.row_reads = {r: sorted(v) for r, v in row_reads.items()}
+    model.kernel_owner = [cname for cname, _ in rows]
+    model.port_nodes = {cname: [] for cname in comps}
+    for (cname, pname), i in sorted(port_node.items()):
+        model.port_nodes[cname].append((pname, i, pname in comps[cname].capacitive_ports()))
+    model.state_base = {c: (b, len(comps[c].states)) for c, b in state_base.items()}
     _structural_check(model, errs, circuit)
     return model
 
@@ -352,6 +368,26 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
             wr.update(own)
         reads[cname] = r
         writes[cname] = wr
+    row_reads: dict[int, set[int]] = {}
+    for cname in order:                 # equations that read only some ports
+        c = comps[cname]
+        if not c.row_ports or cname not in state_base:
+            continue
+        own = set(range(state_base[cname], state_base[cname] + len(c.states)))
+        for k, s in enumerate(c.states):
+            if s.name not in c.row_ports:
+                continue
+            rr = set(own)
+            for pname in c.row_ports[s.name]:
+                i = port_node.get((cname, pname))
+                if i is not None:
+                    for (other, _), i2 in port_node.items():
+                        if i2 == i and other != cname:
+                            rr |= reads[other]
+                src = src_of.get((cname, pname))
+                if src is not None:
+                    rr |= reads.get(src[0], set())
+            row_reads[state_base[cname] + k] = rr
     for cname in order:                 # a post kernel sums what acts on its nodes
         if type(comps[cname]).post_kernel is None:
             continue
@@ -366,7 +402,7 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
             for other, i2 in ((m[0], j) for m, j in port_node.items()):
                 if i2 == i and other != cname:
                     reads[cname] |= reads[other]
-    return reads, writes
+    return reads, writes, row_reads
 
 
 def _pattern(n, infos, reads, writes) -> np.ndarray:

@@ -118,6 +118,10 @@ class Component:
     #: signal inputs read only by the post kernel: their producers may depend
     #: on what the main kernel computes without forming a loop
     post_inputs: ClassVar[tuple[str, ...]] = ()
+    #: own state -> the ports whose dependencies reach that state's equation
+    #: (besides the component's own states); states not listed depend on all
+    #: ports. Lets the Jacobian group more columns per residual call.
+    row_ports: ClassVar[dict[str, tuple[str, ...]]] = {}
     #: ports whose across variable (pressure, position) this component sets
     drives: ClassVar[tuple[str, ...]] = ()
     #: ports to which this component attaches capacitance (volume or mass)
@@ -202,7 +206,9 @@ class Component:
 
     def capacitive_ports(self) -> tuple[str, ...]:
         """Ports whose node gets a volume (hydraulic) or a mass (mechanical)
-        from this component: such nodes have differential states."""
+        from this component: such nodes have differential states. A kernel
+        adds to a node's volume, wall compliance or mass only through these
+        ports (the Jacobian records those parts only there)."""
         return self.capacitive
 
     def state_kinds(self) -> list[str]:

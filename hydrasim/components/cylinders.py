@@ -89,7 +89,8 @@ class Cylinder(Component):
         (node A then obeys  (V_A / beta_eff) dp_A/dt = sum Q_A, and likewise B)
         F = p_A A_A - p_B A_B - p_amb pi d^2/4 - F_fric(v) + F_stop(x, v)
         F_fric = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
-        F_stop = k_s d + c_s (contact weight) (speed into the stop)   at x < 0, x > L
+        F_stop = max(k_s d + c_s d/(d + eps) v_in, 0)   per stop (x < 0, x > L), pushing
+                 only; d penetration, v_in speed into the stop (damped both ways)
 
     ``chamber_volumes`` (true; false: the piston is incompressible and the
     nodes at A and B need a volume of their own, as Hopsan's Q-type cylinder).

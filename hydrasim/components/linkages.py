@@ -150,6 +150,10 @@ class ExcavatorLinkage(Component):
     kernel = linkage_pose_kernel
     post_kernel = linkage_dynamics_kernel
     post_inputs = ("tip_fx", "tip_fz")
+    # dq/dt = w reads only the joint state; joint j's equation of motion reads
+    # the force of its own cylinder and the tip force
+    row_ports = {**{f"q_{j}": () for j in JOINTS},
+                 **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz") for j in JOINTS}}
     linkage = None
 
     def bind(self, base_dir: str | None) -> list[tuple[str, str]]:

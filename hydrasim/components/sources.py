@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from hydrasim.components.base import SIGNAL_OUT, Component, Param, Port, register
-from hydrasim.numerics import table
+from hydrasim.numerics import table, table_uniform
 
 OUT = (Port("out", SIGNAL_OUT, "signal"),)
 
@@ -168,7 +168,10 @@ class Chirp(Component):
 @njit(cache=True)
 def table_kernel(t, y, yp, res, w, P, I):
     n = int(P[0])
-    w[I[0]] = table(P[1:1 + n], P[1 + n:1 + 2 * n], t)
+    if P[1] > 0.0:                   # uniform time grid: P = [n, 1/dt, t0, values]
+        w[I[0]] = table_uniform(P[2], P[1], P[3:3 + n], t)
+    else:                            # P = [n, 0, times, values]
+        w[I[0]] = table(P[2:2 + n], P[2 + n:2 + 2 * n], t)
 
 
 @register
@@ -205,7 +208,12 @@ class Table(Component):
         return comp
 
     def pack(self, fluid):
-        return np.concatenate(([float(self["time"].size)], self["time"], self["value"]))
+        t, v = self["time"], self["value"]
+        if t.size >= 3:
+            dt = (t[-1] - t[0]) / (t.size - 1)
+            if dt > 0 and np.max(np.abs(np.diff(t) - dt)) <= 1e-9 * dt:   # a log's sample grid
+                return np.concatenate(([float(t.size), 1.0 / dt, t[0]], v))
+        return np.concatenate(([float(t.size), 0.0], t, v))
 
 
 @njit(cache=True)

@@ -72,6 +72,33 @@ def test_motor_with_inertia_and_load_torque():
     assert r["vol.p"][-1] - 0.1e6 == pytest.approx((30 + 2 * omega) / d, rel=1e-6)
 
 
+def test_body_resting_on_a_stop_is_damped_and_never_held():
+    """A mass pressed on its lower stop by gravity and knocked: it rings on
+    the stop spring as a linear oscillator, so its speed decays as
+    exp(-c t / 2m) (damping acts in both directions). Knocked hard, it
+    leaves the stop; the stop never pulls (force >= 0 at the lower stop)."""
+    m, k, c = 1000.0, 1e9, 1e5
+    def knocked(v0):
+        return run(f"""
+            simulation: {{t_end: 0.06 s, output_step: 0.02 ms, rtol: 1e-9}}
+            components:
+              m: {{type: mass, mass: {m}, gravity: -9.81, x_min: 0, stop_stiffness: {k},
+                   stop_damping: {c}, x_init: {-m * 9.81 / k}, v_init: {v0}}}
+              f: {{type: force_source, force: 0}}
+            connections:
+              - [m.port, f.port]
+        """)
+    r = knocked(-0.005)                  # amplitude 5 um < static squeeze 9.8 um
+    v = r["m.v"]
+    peaks = [i for i in range(1, len(v) - 1) if v[i] > v[i - 1] and v[i] >= v[i + 1] and v[i] > 0]
+    rate = -np.polyfit(r.t[peaks], np.log(v[peaks]), 1)[0]
+    assert rate == pytest.approx(c / (2 * m), rel=0.02)
+    hard = knocked(-2.0)                 # rebounds off the stop into free flight
+    assert hard["m.x"].max() > 1e-3
+    stop_force = m * (np.gradient(hard["m.v"], hard.t) + 9.81)
+    assert stop_force.min() > -1e-3 * stop_force.max()
+
+
 @pytest.mark.parametrize("kind,params,fn", [
     ("sine", "amplitude: 2, frequency: 5 Hz, phase: 0.3, offset: 1",
      lambda t: 1 + 2 * np.sin(2 * np.pi * 5 * t + 0.3)),
@@ -81,6 +108,9 @@ def test_motor_with_inertia_and_load_torque():
      lambda t: np.interp(t, [0.2, 0.6], [1, 3])),
     ("table", "time: [0, 0.5, 1], value: [0, 2 MPa, 1 MPa]",
      lambda t: np.interp(t, [0, 0.5, 1], [0, 2e6, 1e6])),
+    # a uniform time grid (as a field log's) takes the search-free lookup
+    ("table", "time: [0, 0.25, 0.5, 0.75, 1], value: [0, 2 MPa, 1 MPa, -1 MPa, 0.5 MPa]",
+     lambda t: np.interp(t, [0, 0.25, 0.5, 0.75, 1], [0, 2e6, 1e6, -1e6, 0.5e6])),
     ("constant", "value: 34.3 MPa", lambda t: 34.3e6 + 0 * t),
     ("pulse", "base: 1, amplitude: 2, t_start: 0.25, t_end: 0.5",
      lambda t: np.where((t >= 0.25) & (t < 0.5), 3.0, 1.0)),
