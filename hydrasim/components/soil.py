@@ -27,8 +27,9 @@ def _fee_force(d, wdt, rho, beta, phi, delta, c, gam, vs):
 
 
 @njit(cache=True)
-def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs):
-    """Least force over the failure angle (golden-section search) [N]."""
+def fee_least(d, wdt, rho, phi, delta, c, gam, vs):
+    """(F [N], beta [rad]): the least force over the failure angle and that
+    angle (golden-section search on the wedges in equilibrium)."""
     lo = 1e-3
     hi = min(math.pi - phi - rho - delta, 89.0 * math.pi / 180.0) - 1e-6
     if hi <= lo:
@@ -48,7 +49,15 @@ def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs):
             a, x1, f1 = x1, x2, f2
             x2 = a + g * (b - a)
             f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs)
-    return min(f1, f2)
+    if f1 < f2:
+        return f1, x1
+    return f2, x2
+
+
+@njit(cache=True)
+def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs):
+    """Least force over the failure angle [N] (see :func:`fee_least`)."""
+    return fee_least(d, wdt, rho, phi, delta, c, gam, vs)[0]
 
 
 @njit(cache=True)

@@ -1,0 +1,160 @@
+"""A dig seen from the soil: the bucket-terrain geometry along a log (or a
+simulation) and the dig statistics of Cannon and Singh's Fig. 9.
+
+Per sample, from the joint angles ``q`` and the terrain before the dig:
+
+    tip (x, z) and velocity v = J(q) dq/dt        (linkage forward kinematics)
+    d     = max(z_surface(x) - z, 0)              depth of the tooth tip [m]
+    alpha = slope of the surface at x             [rad]
+    rho   = asin|sin(q_boom + q_arm + q_bucket + tooth_angle)|, 15..90 deg
+                                                  rake: tooth from the horizontal
+    dV_s/dt = w d |v| (1 - V_s / capacity)        swept volume [m^3] (as fee_soil)
+
+and the measured tip force from the cylinder pressures by the linkage's
+inverse statics (hydrasim.mechanics.statics). Statistics: time below the
+surface, energy (the integral of the cylinder forces times the cylinder
+speeds, counted where positive: work the actuators do), swept volume, peak
+force.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hydrasim.mechanics import statics as S
+from hydrasim.soil.terrain import Terrain
+
+JOINTS = ("boom", "arm", "bucket")
+RAKE_MIN, RAKE_MAX = 0.26, 1.5708          # rad, as the fee_soil component
+
+
+@dataclass
+class Machine:
+    """What the soil estimation needs of a circuit: the linkage, per joint
+    (cap area, rod area, number of cylinders) [m^2], and the bucket."""
+    linkage: object
+    cylinders: dict
+    width: float
+    capacity: float
+    tooth_angle: float = 0.0
+
+    @classmethod
+    def from_circuit(cls, circuit) -> "Machine":
+        """From a circuit with an ``excavator_linkage`` (and optionally a
+        ``fee_soil`` for the bucket width, capacity and tooth angle)."""
+        from hydrasim.components.linkages import ExcavatorLinkage
+        from hydrasim.components.soil import FEESoil
+        links = [c for c in circuit.components.values() if isinstance(c, ExcavatorLinkage)]
+        if len(links) != 1:
+            raise ValueError(f"circuit {circuit.name!r} needs exactly one excavator_linkage "
+                             f"(has {len(links)})")
+        att = links[0]
+        cyl = {}
+        for node in circuit.physical_nodes():
+            members = dict(node.members)
+            for j in JOINTS:
+                if members.get(att.name) == f"{j}_cyl":
+                    on = [circuit.component(c) for c, p in node.members if c != att.name]
+                    on = [c for c in on if hasattr(c, "areas")]
+                    if on:
+                        a_cap, a_rod, _ = on[0].areas()
+                        cyl[j] = (a_cap, a_rod, len(on))
+        missing = [j for j in JOINTS if j not in cyl]
+        if missing:
+            raise ValueError(f"no cylinder on the linkage port(s) {', '.join(missing)}")
+        soils = [c for c in circuit.components.values() if isinstance(c, FEESoil)]
+        if soils:
+            s = soils[0]
+            return cls(att.linkage, cyl, s["width"], s["capacity"], s["tooth_angle"])
+        raise ValueError(f"circuit {circuit.name!r} has no fee_soil component: it gives the "
+                         "bucket width and capacity")
+
+
+@dataclass
+class DigGeometry:
+    """Per-sample arrays along a dig (see module docstring). Forces [N]:
+    ``fx``, ``fz`` (on the bucket at the tip, machine frame), ``moment``
+    [N m]; ``force`` = |(fx, fz)|."""
+    t: np.ndarray
+    x: np.ndarray
+    z: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    depth: np.ndarray
+    alpha: np.ndarray
+    rake: np.ndarray
+    swept_volume: np.ndarray
+    fx: np.ndarray
+    fz: np.ndarray
+    moment: np.ndarray
+    power: np.ndarray          # sum of cylinder force x cylinder speed [W]
+    width: float
+
+    @property
+    def force(self) -> np.ndarray:
+        return np.hypot(self.fx, self.fz)
+
+    def in_soil(self, min_depth: float = 0.02) -> np.ndarray:
+        return self.depth > min_depth
+
+    def statistics(self, min_depth: float = 0.02) -> dict:
+        """Time below the surface [s], actuator energy [J] (whole log and in
+        the soil), swept volume [m^3], peak tip force [N]."""
+        dt = np.gradient(self.t)
+        inside = self.in_soil(min_depth)
+        work = np.maximum(self.power, 0.0) * dt
+        return {"time_in_soil [s]": float(dt[inside].sum()),
+                "energy [J]": float(work.sum()),
+                "energy_in_soil [J]": float(work[inside].sum()),
+                "swept_volume [m^3]": float(self.swept_volume[-1]),
+                "peak_force [N]": float(np.nanmax(np.where(inside, self.force, 0.0)))
+                if inside.any() else 0.0}
+
+
+def rake_angle(bucket_abs, tooth_angle=0.0):
+    """Tooth axis from the horizontal [rad], limited to 15..90 deg."""
+    return np.clip(np.arcsin(np.minimum(1.0, np.abs(np.sin(bucket_abs + tooth_angle)))),
+                   RAKE_MIN, RAKE_MAX)
+
+
+def swept_volume(t, depth, speed, width, capacity):
+    """V_s along a dig: ``dV/dt = w d |v| (1 - V/cap)``, exact per sample
+    interval for a rate held over it."""
+    v = np.zeros(len(t))
+    for k in range(1, len(t)):
+        rate = width * depth[k - 1] * speed[k - 1] / capacity
+        v[k] = capacity - (capacity - v[k - 1]) * math.exp(-rate * (t[k] - t[k - 1]))
+    return v
+
+
+def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeometry:
+    """The dig geometry and measured tip force of a field log (terrain from
+    its meta file unless given)."""
+    terrain = terrain or Terrain.from_meta(log.meta)
+    lk = machine.linkage
+    t = np.asarray(log.t, float)
+    q = np.column_stack([log.column(f"{j}.angle") for j in JOINTS])
+    qd = np.gradient(q, t, axis=0)
+    n = len(t)
+    x, z, vx, vz = (np.empty(n) for _ in range(4))
+    for k in range(n):
+        tip, J = lk.tip(q[k])
+        x[k], z[k] = tip
+        vx[k], vz[k] = J @ qd[k]
+    depth = terrain.depth(x, z)
+    rake = rake_angle(q.sum(axis=1), machine.tooth_angle)
+    vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
+    F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
+                                           log.column(f"{j}_cyl.p_rod"),
+                                           machine.cylinders[j][0], machine.cylinders[j][1],
+                                           machine.cylinders[j][2]) for j in JOINTS])
+    fx, fz, m = (np.full(n, np.nan) for _ in range(3))
+    for k in range(n):
+        if np.all(np.isfinite(F[k])) and np.all(np.isfinite(q[k])):
+            fx[k], fz[k], m[k] = S.solve(lk, q[k], F[k], 0.0, machine.tooth_angle).wrench
+    lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
+    power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
+    return DigGeometry(t, x, z, vx, vz, depth, terrain.slope(x), rake, vs, fx, fz, m, power,
+                       machine.width)
