@@ -145,7 +145,8 @@ def _model(h):
 
 @njit(cache=True)
 def _unpack(F, I):
-    # F: [t_hold, fluid(8), scale(n), P...];  I: [n, nh, nm, ns, na, nk, nP, nI, n_plan, 0, ..., Jacobian plan]
+    # F: [t_hold, fluid(8), scale(n), P...]
+    # I: [n, nh, nm, ns, na, nk, nP, nI, n_plan, 0, ..., Jacobian plan]
     n = I[0]
     nh = I[1]
     nm = I[2]
@@ -270,10 +271,6 @@ class _Lib:
         f("ida", "IDASetStopTime", i, vp, d)
         f("ida", "IDASetLinearSolver", i, vp, vp, vp)
         f("ida", "IDASetJacFn", i, vp, vp)
-        f("ida", "IDASetDeltaCjLSetup", i, vp, d)
-        f("ida", "IDASetNonlinConvCoef", i, vp, d)
-        f("ida", "IDASetEtaFixedStepBounds", i, vp, d, d)
-        f("ida", "IDASetMaxNonlinIters", i, vp, i)
         f("ida", "IDACalcIC", i, vp, i, d)
         f("ida", "IDAGetConsistentIC", i, vp, vp, vp)
         f("ida", "IDASolve", i, vp, d, C.POINTER(d), vp, vp, i)
@@ -428,16 +425,6 @@ class Solver:
             self._check(lib.IDASetLinearSolver(self.mem, self.LS, self.A), "IDASetLinearSolver")
             self._check(lib.IDASetJacFn(self.mem, C.c_void_p(_jac_c.address)), "IDASetJacFn")
             self._check(lib.IDASetMaxNumSteps(self.mem, 10 ** 9), "IDASetMaxNumSteps")
-            import os as _os
-            if _os.environ.get("HS_DCJ"):
-                self._check(lib.IDASetDeltaCjLSetup(self.mem, float(_os.environ["HS_DCJ"])), "dcj")
-            if _os.environ.get("HS_NLC"):
-                self._check(lib.IDASetNonlinConvCoef(self.mem, float(_os.environ["HS_NLC"])), "nlc")
-            if _os.environ.get("HS_ETA"):
-                a_, b_ = map(float, _os.environ["HS_ETA"].split(","))
-                self._check(lib.IDASetEtaFixedStepBounds(self.mem, a_, b_), "eta")
-            if _os.environ.get("HS_MNI"):
-                self._check(lib.IDASetMaxNonlinIters(self.mem, int(_os.environ["HS_MNI"])), "mni")
             if self.max_step > 0:
                 self._check(lib.IDASetMaxStep(self.mem, self.max_step), "IDASetMaxStep")
             self.started = True
@@ -482,9 +469,8 @@ class Solver:
             break
         parts.append((ts[:k], ys[:k], yps[:k]))
         ts, ys, yps = (np.concatenate([p[q] for p in parts]) for q in range(3))
-        k = len(ts)
         self._stats()
-        return ts[:k], ys[:k], yps[:k], failure
+        return ts, ys, yps, failure
 
     def _stats(self):
         v = C.c_long()

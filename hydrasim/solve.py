@@ -54,7 +54,6 @@ class _Jacobian:
         self.fn = fn
         self.plan = plan_for(model)
         self.scale = model.atol_scale.copy()
-        self.n_groups = self.plan.n_groups
 
     def __call__(self, t, y, yp, res, cj, JJ):
         fn = self.fn

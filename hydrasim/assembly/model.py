@@ -55,9 +55,9 @@ class Model:
     _w: np.ndarray = field(init=False, repr=False)
     pattern: np.ndarray = field(init=False, repr=False, default=None)
     #: for the Jacobian (hydrasim.assembly.jacobian): states each component
-    #: reads (and, where narrower, each own state's equation), the component of each kernel row, (port, node index, gives the
-    #: node volume or mass) per physical port, (first index, count) of each
-    #: component's own states
+    #: reads (and, where narrower, each own state's equation), the component
+    #: of each kernel row, (port, node index, gives the node volume or mass)
+    #: per physical port, (first index, count) of each component's own states
     reads: dict = field(init=False, repr=False, default=None)
     row_reads: dict = field(init=False, repr=False, default=None)
     kernel_owner: list = field(init=False, repr=False, default=None)
@@ -368,6 +368,14 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
             wr.update(own)
         reads[cname] = r
         writes[cname] = wr
+
+    def others_at(cname, i):
+        """What the other components at node i read."""
+        if i is None:
+            return set()
+        return set().union(*(reads[o] for (o, _), i2 in port_node.items()
+                              if i2 == i and o != cname))
+
     row_reads: dict[int, set[int]] = {}
     for cname in order:                 # equations that read only some ports
         c = comps[cname]
@@ -379,11 +387,7 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
                 continue
             rr = set(own)
             for pname in c.row_ports[s.name]:
-                i = port_node.get((cname, pname))
-                if i is not None:
-                    for (other, _), i2 in port_node.items():
-                        if i2 == i and other != cname:
-                            rr |= reads[other]
+                rr |= others_at(cname, port_node.get((cname, pname)))
                 src = src_of.get((cname, pname))
                 if src is not None:
                     rr |= reads.get(src[0], set())
@@ -396,12 +400,7 @@ def _dependencies(circuit, comps, order, port_node, infos, state_base, src_of):
             if src is not None:
                 reads[cname] |= reads.get(src[0], set())
         for p in comps[cname].ports:
-            i = port_node.get((cname, p.name))
-            if i is None:
-                continue
-            for other, i2 in ((m[0], j) for m, j in port_node.items()):
-                if i2 == i and other != cname:
-                    reads[cname] |= reads[other]
+            reads[cname] |= others_at(cname, port_node.get((cname, p.name)))
     return reads, writes, row_reads
 
 
@@ -424,24 +423,6 @@ def _pattern(n, infos, reads, writes) -> np.ndarray:
         for i in wr:
             pat[i, r] = True
     return pat
-
-
-def column_groups(pat: np.ndarray) -> list[list[int]]:
-    """Greedy grouping of columns that share no non-zero row."""
-    n = pat.shape[1]
-    groups: list[list[int]] = []
-    used: list[np.ndarray] = []
-    for j in range(n):
-        col = pat[:, j]
-        for g, u in zip(groups, used):
-            if not np.any(u & col):
-                g.append(j)
-                u |= col
-                break
-        else:
-            groups.append([j])
-            used.append(col.copy())
-    return groups
 
 
 def _signal_unit(doc: str) -> str:

@@ -147,14 +147,10 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     rake = rake_angle(q.sum(axis=1), machine.tooth_angle)
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
-                                           log.column(f"{j}_cyl.p_rod"),
-                                           machine.cylinders[j][0], machine.cylinders[j][1],
-                                           machine.cylinders[j][2]) for j in JOINTS])
-    fx, fz, m = (np.full(n, np.nan) for _ in range(3))
-    for k in range(n):
-        if np.all(np.isfinite(F[k])) and np.all(np.isfinite(q[k])):
-            fx[k], fz[k], m[k] = S.solve(lk, q[k], F[k], 0.0, machine.tooth_angle).wrench
+                                           log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
+                         for j in JOINTS])
+    wrench = S.from_log(lk, log, machine.cylinders, 0.0, machine.tooth_angle)
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
-    return DigGeometry(t, x, z, vx, vz, depth, terrain.slope(x), rake, vs, fx, fz, m, power,
-                       machine.width)
+    return DigGeometry(t, x, z, vx, vz, depth, terrain.slope(x), rake, vs, wrench["Fx"],
+                       wrench["Fz"], wrench["M"], power, machine.width)
