@@ -48,10 +48,9 @@ components:
     time:  [0, 0.5 s, 1.0 s, 3.0 s, 3.3 s, 4.0 s, 4.5 s, 6.5 s, 7.0 s]
     value: [0, 0,     1,     1,     0,     0,     -0.6,  -0.6,  0]
 connections:
-  - [tank.port, pump.inlet]
   - {node: pump, ports: [pump.outlet, pump_line.A]}
   - {node: supply, ports: [pump_line.B, relief.P, section.P, section.CI]}
-  - {node: return, ports: [section.CO, section.T, relief.T, makeup_B.A, tank.port]}
+  - {node: return, ports: [section.CO, section.T, relief.T, makeup_B.A, tank.port, pump.inlet]}
   - [section.A, hose_A.A]
   - [hose_A.B, cyl.A]
   - [section.B, hose_B.A]

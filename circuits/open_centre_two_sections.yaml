@@ -77,11 +77,10 @@ components:
     time:  [0, 3 s, 3.3 s, 4.5 s, 4.8 s, 6 s, 6.3 s, 8 s, 8.3 s]
     value: [0, 0, 0.8, 0.8, 0, 0, -0.8, -0.8, 0]
 connections:
-  - [tank.port, pump.inlet]
   - {node: pump, ports: [pump.outlet, pump_line.A]}
   - {node: supply, ports: [pump_line.B, relief.P, sec1.P, sec1.CI, sec2.P]}
   - {node: centre, ports: [sec1.CO, sec2.CI]}
-  - {node: return, ports: [sec2.CO, sec1.T, sec2.T, relief.T, makeup1_B.A, makeup2_A.A, makeup2_B.A, tank.port]}
+  - {node: return, ports: [sec2.CO, sec1.T, sec2.T, relief.T, makeup1_B.A, makeup2_A.A, makeup2_B.A, tank.port, pump.inlet]}
   - [sec1.A, hose1_A.A]
   - [hose1_A.B, lift.A]
   - [sec1.B, hose1_B.A]

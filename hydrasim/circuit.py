@@ -26,8 +26,27 @@ class Settings:
     rtol: float = 1e-5
     max_step: float = 0.0          # 0: unbounded
     max_steps: int = 2_000_000     # IDA steps per segment before giving up
+    p_limit: float = 1e9           # a pressure above this stops the run (no relief?)
 
-    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s", "max_steps": "1"}
+    UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s", "max_steps": "1",
+             "p_limit": "Pa"}
+
+    def faults(self) -> list[tuple[str, str]]:
+        """(setting, message) for every value outside its sensible range."""
+        out = []
+        for k in ("t_end", "output_step", "p_limit"):
+            if not getattr(self, k) > 0:
+                out.append((k, f"must be greater than zero, got {getattr(self, k):g} "
+                               f"{self.UNITS[k]}"))
+        if not 1e-12 <= self.rtol <= 1e-2:
+            out.append(("rtol", f"must be between 1e-12 and 1e-2 (typical 1e-5), got "
+                                f"{self.rtol:g}"))
+        if not self.max_step >= 0:
+            out.append(("max_step", f"must not be negative (0: unbounded), got {self.max_step:g} s"))
+        if not (self.max_steps >= 1 and float(self.max_steps).is_integer()):
+            out.append(("max_steps", f"must be a whole number of steps >= 1, got "
+                                     f"{self.max_steps:g}"))
+        return out
 
 
 @dataclass
@@ -103,6 +122,18 @@ class Circuit:
             if len(set(kinds)) > 1:
                 desc = ", ".join(f"{c}.{p} ({k})" for (c, p), k in zip(parsed, kinds))
                 raise ValueError(f"cannot join ports of different kinds: {desc}")
+            seen = {}
+            for members, where in self._joined:
+                for m in members:
+                    seen[m] = where
+            for k, m in enumerate(parsed):
+                if m in parsed[:k]:
+                    raise ValueError(f"port {m[0]}.{m[1]} is listed twice in this connection")
+                if m in seen:
+                    at = f" (line {seen[m].line})" if seen[m].line else ""
+                    raise ValueError(f"port {m[0]}.{m[1]} is connected twice: it is already in "
+                                     f"an earlier connection{at}; list all ports of one node "
+                                     "in one connection")
             for (ca, pa), (cb, pb) in zip(parsed[:-1], parsed[1:]):
                 self.graph.add_edge(ca, cb, ports={ca: pa, cb: pb} if ca != cb else (pa, pb),
                                     kind=kinds[0], refs=((ca, pa), (cb, pb)), location=loc)

@@ -14,22 +14,51 @@ import os
 import sys
 import time
 
-from hydrasim.errors import HydrasimError
+from hydrasim.errors import HydrasimError, Interrupted, SolverError
 
 
 def _progress_printer(stream=sys.stderr):
     start = time.perf_counter()
-    state = {"shown": False}
+    state = {"shown": False, "last": 0.0}
 
     def show(t, t_end):
         el = time.perf_counter() - start
-        if el > 2.0 or state["shown"]:
+        if (el > 2.0 or state["shown"]) and (el - state["last"] > 0.2 or t >= t_end):
             state["shown"] = True
+            state["last"] = el
             stream.write(f"\r  simulated {t:8.3f} / {t_end:g} s   ({el:5.1f} s wall)")
             stream.flush()
             if t >= t_end:
                 stream.write("\n")
     return show
+
+
+def _partial_path(out: str) -> str:
+    stem, ext = os.path.splitext(out)
+    return f"{stem}.partial{ext or '.csv'}"
+
+
+def _keep_partial(exc: SolverError, path: str, inputs: list[str]) -> None:
+    """Write the results a failed or interrupted run got before it stopped,
+    and say so in the error (never over an input file)."""
+    part = exc.partial
+    if part is None or len(part.t) == 0:
+        exc.diagnostics[-1].message += " (no results to keep: it stopped at the start)"
+        return
+    guard_outputs([path], inputs)
+    part.to_csv(path)
+    exc.diagnostics[-1].message += (f"\nwrote the results up to t = {part.t[-1]:.6g} s "
+                                    f"({len(part.t)} samples) to {path}")
+
+
+def guard_outputs(outputs: list[str], inputs: list[str]) -> None:
+    """Refuse to write any output over one of the user's input files."""
+    from hydrasim.result import same_file
+    for o in outputs:
+        for i in inputs:
+            if same_file(o, i):
+                raise HydrasimError(f"refusing to write {o}: it is the input file {i}; "
+                                    "give another output name with -o")
 
 
 def cmd_simulate(args) -> int:
@@ -41,14 +70,17 @@ def cmd_simulate(args) -> int:
     jit = warm_up(model)
     if jit > 3.0:
         print(f"compiled the residual kernels in {jit:.1f} s (first run after install only)")
-    t0 = time.perf_counter()
-    result = hydrasim.simulate(model, t_end=args.t_end, output_step=args.output_step,
-                               progress=_progress_printer())
-    wall = time.perf_counter() - t0
     out = args.output or os.path.splitext(os.path.basename(args.circuit))[0] + ".csv"
-    if os.path.abspath(out) == os.path.abspath(args.circuit):
-        raise HydrasimError(f"refusing to write the result over the circuit file {out}")
+    guard_outputs([out, _partial_path(out)], [args.circuit])
     names = args.traces.split(",") if args.traces else None
+    t0 = time.perf_counter()
+    try:
+        result = hydrasim.simulate(model, t_end=args.t_end, output_step=args.output_step,
+                                   progress=_progress_printer())
+    except SolverError as exc:
+        _keep_partial(exc, _partial_path(out), [args.circuit])
+        raise
+    wall = time.perf_counter() - t0
     if names:
         for n in names:
             result[n]   # raises a KeyError with suggestions
@@ -82,14 +114,19 @@ def cmd_compare(args) -> int:
     t1 = time.perf_counter()
     jit = warm_up(assemble(circuit))
     t_jit = time.perf_counter() - t1
-    cmp = compare.compare(circuit, log, progress=_progress_printer(), solver=args.solver,
-                          extra_phases=phases)
+    out = args.output or f"report_{log.name}"
+    try:
+        cmp = compare.compare(circuit, log, progress=_progress_printer(), solver=args.solver,
+                              extra_phases=phases)
+    except SolverError as exc:
+        os.makedirs(out, exist_ok=True)
+        _keep_partial(exc, os.path.join(out, "simulated.partial.csv"), [args.circuit, args.log])
+        raise
     t2 = time.perf_counter()
     print(f"{circuit.name} vs {log.name} ({len(log.t)} samples, {log.duration:g} s)\n")
     print(report.table(cmp))
     for n in cmp.notes:
         print(f"note: {n}")
-    out = args.output or f"report_{log.name}"
     files = report.write(cmp, out, args.circuit, [args.circuit, args.log],
                          (circuit.channels or {}).get("groups"))
     t_report = time.perf_counter() - t2
@@ -194,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.func(args)
+    except Interrupted as exc:
+        print(f"\nhydrasim {args.command}: {exc}", file=sys.stderr)
+        return 130
     except HydrasimError as exc:
         print(f"hydrasim {args.command}: error\n{exc}", file=sys.stderr)
         return 1

@@ -57,6 +57,9 @@ class HydrasimError(Exception):
         self.title = title
         super().__init__(self._text())
 
+    def __str__(self) -> str:          # diagnostics may be extended after raising
+        return self._text()
+
     def _text(self) -> str:
         body = "\n".join(d.format() for d in self.diagnostics)
         if self.title:
@@ -75,6 +78,14 @@ class SolverError(HydrasimError):
         self.states = states
         self.partial = partial
         super().__init__([Diagnostic(message)])
+
+
+class Interrupted(SolverError):
+    """The user stopped a run (Ctrl-C); ``partial`` holds the results so far."""
+
+    def __init__(self, t_stop: float, partial=None):
+        super().__init__(f"interrupted (Ctrl-C) at t = {t_stop:.6g} s; results up to then "
+                         "are kept (error.partial)", t_stop, [], partial)
 
 
 def suggest(word: str, choices, n: int = 3) -> str | None:

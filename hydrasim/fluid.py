@@ -55,6 +55,22 @@ class Fluid:
              "polytropic_index": "1", "p_atm": "Pa", "cavitation_pressure": "Pa",
              "cavitation_width": "Pa", "viscosity": "m^2/s"}
 
+    def faults(self) -> list[tuple[str, str]]:
+        """(setting, message) for every value outside its physical range."""
+        out = []
+        for k in ("density", "bulk_modulus", "polytropic_index", "p_atm", "cavitation_width",
+                  "viscosity"):
+            if not getattr(self, k) > 0:
+                out.append((k, f"must be greater than zero, got {getattr(self, k):g} "
+                               f"{self.UNITS[k]}"))
+        if not 0.0 <= self.air_fraction < 1.0:
+            out.append(("air_fraction", f"must be in [0, 1) (a volume fraction), got "
+                                        f"{self.air_fraction:g}"))
+        if not 0.0 <= self.cavitation_pressure < self.p_atm:
+            out.append(("cavitation_pressure", "must be an absolute pressure in [0, p_atm), "
+                                               f"got {self.cavitation_pressure:g} Pa"))
+        return out
+
     def pack(self) -> np.ndarray:
         return np.array([self.density, self.bulk_modulus, self.air_fraction,
                          self.polytropic_index, self.p_atm, self.cavitation_pressure,

@@ -84,34 +84,43 @@ def _ida_solve(typingctx, fn, mem, tout, tret, yy, yp, itask):
 
 
 # status of _step_loop
-DONE, PAUSED, FAILED, STALLED, TOO_MANY = range(5)
+DONE, PAUSED, FAILED, STALLED, TOO_MANY, OUT_OF_RANGE = range(6)
 
 
 @njit(cache=True)
-def _step_loop(fn, mem, b, tret_addr, yy, yp, y, dy, ts, ys, yps, k, max_steps):
+def _step_loop(fn, mem, b, tret_addr, yy, yp, y, dy, ts, ys, yps, kk, max_steps, hi):
     """IDA one step at a time until ``b``, storing every step at ``ts[k]``,
-    ``ys[k]``, ``yps[k]``; returns (k, flag, status). It pauses (status
+    ``ys[k]``, ``yps[k]`` with ``k = kk[0]`` (updated at every step, so
+    an interrupt never loses the count); returns (flag, status). It pauses (status
     PAUSED) when the buffers are full, so the caller can give it new ones
-    (and an interrupt is seen between buffers)."""
+    (and an interrupt is seen between buffers). It stops (OUT_OF_RANGE) after
+    storing a step where a state is not finite or above its limit ``hi``."""
     tret = numba_carray_f64(tret_addr, 1)
     cap = ts.shape[0]
+    n = y.shape[0]
     flag = 0
+    k = kk[0]
     while True:
         if k >= cap:
-            return k, flag, PAUSED
+            return flag, PAUSED
         flag = _ida_solve(fn, mem, b, tret_addr, yy, yp, np.int32(IDA_ONE_STEP))
         if flag < 0:
-            return k, flag, FAILED
+            return flag, FAILED
         ts[k] = tret[0]
         ys[k, :] = y
         yps[k, :] = dy
         k += 1
+        kk[0] = k
+        for i in range(n):
+            v = y[i]
+            if not (v <= hi[i]) or v - v != 0.0:
+                return flag, OUT_OF_RANGE
         if flag == IDA_TSTOP_RETURN or tret[0] >= b:
-            return k, flag, DONE
+            return flag, DONE
         if k > 60 and ts[k - 1] == ts[k - 51]:
-            return k, flag, STALLED
+            return flag, STALLED
         if k > max_steps:
-            return k, flag, TOO_MANY
+            return flag, TOO_MANY
 
 
 @njit(cache=True)
@@ -277,6 +286,7 @@ class _Lib:
         f("ida", "IDAGetNumSteps", i, vp, C.POINTER(l_))
         f("ida", "IDAGetNumResEvals", i, vp, C.POINTER(l_))
         f("ida", "IDAGetNumJacEvals", i, vp, C.POINTER(l_))
+        f("ida", "IDAGetLastStep", i, vp, C.POINTER(d))
         f("ida", "IDAGetErrWeights", i, vp, vp)
         f("ida", "IDAGetEstLocalErrors", i, vp, vp)
         f("ida", "IDAGetReturnFlagName", C.c_char_p, l_)
@@ -387,6 +397,7 @@ class Solver:
         self.max_step = max_step
         self.started = False
         self.nsteps = self.nfev = self.njev = 0
+        self.on_chunk = None       # called with t after every 4096 steps (progress)
 
     def _view(self, v):
         return np.ctypeslib.as_array(self.lib.N_VGetArrayPointer(v), (self.n,))
@@ -408,10 +419,14 @@ class Solver:
             return list(bad[:k])
         return list(np.argsort(e)[::-1][:k])
 
-    def segment(self, a, b, y0, yp0, t_hold, ic_step, max_steps=2_000_000):
+    def segment(self, a, b, y0, yp0, t_hold, ic_step, max_steps=2_000_000, hi=None):
         """Integrate from a to b (inputs held at t_hold); every internal step
         is returned as (t, y, y'). Stops with a failure after ``max_steps``
-        steps in the segment."""
+        steps in the segment, at the first step where a state exceeds its
+        limit in ``hi`` (or is not finite), or on Ctrl-C (``where`` is
+        'interrupt'); the steps so far are returned with the failure."""
+        if hi is None:
+            hi = np.full(self.n, np.inf)
         lib = self.lib
         self.F[0] = t_hold
         self.y[:] = y0
@@ -441,36 +456,56 @@ class Solver:
         ys[0] = self.y
         yps[0] = self.dy
         parts = []                 # full buffers, in order
-        k = 1
+        kk = np.ones(1, np.int64)  # steps stored in the current buffer (kept by the loop)
         tret = C.c_double(a)
         fn = C.cast(lib.IDASolve, C.c_void_p).value
         args = (self.mem.value, float(b), C.addressof(tret), self.yy, self.yp, self.y, self.dy)
         failure = None
-        while True:
-            k, flag, status = _step_loop(fn, *args, ts, ys, yps, k, max_steps - len(parts) * chunk)
-            if status == PAUSED:
-                parts.append((ts, ys, yps))
-                ts = np.empty(chunk)
-                ys = np.empty((chunk, self.n))
-                yps = np.empty((chunk, self.n))
-                k = 0
-                continue
-            if status == FAILED:
-                name = lib.IDAGetReturnFlagName(flag)
-                failure = IDAError("IDASolve", flag, name.decode() if name else str(flag),
-                                   tret.value, self.suspects())
-            elif status == STALLED:
-                failure = IDAError("IDASolve", -1, "STEP_SIZE_ZERO (50 steps without progress: "
-                                   "the equations are singular here)", tret.value,
-                                   self.suspects())
-            elif status == TOO_MANY:
-                failure = IDAError("IDASolve", -1, f"TOO_MANY_STEPS ({max_steps} steps)",
-                                   tret.value, self.suspects())
-            break
+        try:
+            while True:
+                flag, status = _step_loop(fn, *args, ts, ys, yps, kk,
+                                          max_steps - len(parts) * chunk, hi)
+                if status == PAUSED:
+                    fresh = (np.empty(chunk), np.empty((chunk, self.n)),
+                             np.empty((chunk, self.n)))
+                    parts.append((ts, ys, yps))
+                    ts, ys, yps = fresh
+                    kk[0] = 0
+                    if self.on_chunk is not None:
+                        self.on_chunk(tret.value)
+                    continue
+                if status == FAILED:
+                    name = lib.IDAGetReturnFlagName(flag)
+                    failure = IDAError("IDASolve", flag, name.decode() if name else str(flag),
+                                       tret.value, self.suspects())
+                elif status == STALLED:
+                    failure = IDAError("IDASolve", -1, "STEP_SIZE_ZERO (50 steps without "
+                                       "progress: the equations are singular here)",
+                                       tret.value, self.suspects())
+                elif status == OUT_OF_RANGE:
+                    failure = IDAError("range", 0, "OUT_OF_RANGE", tret.value, [])
+                elif status == TOO_MANY:
+                    failure = IDAError("IDASolve", -1, f"TOO_MANY_STEPS ({max_steps} steps, "
+                                       f"last step {self._last_step():.3g} s)", tret.value,
+                                       self.suspects())
+                break
+        except KeyboardInterrupt:
+            # Python sees Ctrl-C when the compiled loop hands back a buffer; every step
+            # stored so far is kept (kk counts them even if the interrupt cut the return)
+            if parts and parts[-1][0] is ts:          # cut between append and swap
+                ts, ys, yps = (np.empty(0), np.empty((0, self.n)), np.empty((0, self.n)))
+                kk[0] = 0
+            failure = IDAError("interrupt", 0, "interrupted (Ctrl-C)", tret.value, [])
+        k = int(kk[0])
         parts.append((ts[:k], ys[:k], yps[:k]))
         ts, ys, yps = (np.concatenate([p[q] for p in parts]) for q in range(3))
         self._stats()
         return ts, ys, yps, failure
+
+    def _last_step(self) -> float:
+        h = C.c_double(float("nan"))
+        self.lib.IDAGetLastStep(self.mem, C.byref(h))
+        return h.value
 
     def _stats(self):
         v = C.c_long()

@@ -109,5 +109,14 @@ def atomic_write(path: str, text: str) -> None:
         raise
 
 
+def same_file(a: str, b: str) -> bool:
+    """True if paths a and b name the same file (links and relative paths
+    resolved; a path that does not exist yet is compared by its real path)."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
 def now_iso() -> str:
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()

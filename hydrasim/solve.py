@@ -24,7 +24,7 @@ import numpy as np
 import hydrasim
 from hydrasim.assembly import Model, assemble
 from hydrasim.circuit import Circuit
-from hydrasim.errors import SolverError
+from hydrasim.errors import Interrupted, SolverError
 from hydrasim.numerics import hermite
 from hydrasim.result import Result, now_iso
 
@@ -104,7 +104,7 @@ class _SksundaeBackend:
         self.atol, self.rtol = atol, rtol
         self.nsteps = self.nfev = self.njev = 0
 
-    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000):
+    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000, hi=None):
         from sksundae.ida import IDA     # imported here: it pulls in scipy.optimize (0.3 s)
         self.fn.t_hold = t_hold
         solver = IDA(self.fn, calc_init_dt=ic_step, **self.opts)
@@ -116,12 +116,20 @@ class _SksundaeBackend:
         self.nfev += sol.nfev
         self.njev += sol.njev
         self.nsteps += max(len(sol.t) - 1, 0)
+        ts, ys, yps = sol.t, np.ascontiguousarray(sol.y), np.ascontiguousarray(sol.yp)
         fail = None
         if not sol.success:
             t_fail = float(sol.t[-1]) if len(sol.t) else a
             fail = _Failure("step", t_fail, f"{sol.message.strip()} (status {sol.status})",
                             _suspects(self.model, sol, self.atol, self.rtol))
-        return sol.t, np.ascontiguousarray(sol.y), np.ascontiguousarray(sol.yp), fail
+        if hi is not None and len(ts):      # the same limit check as the compiled loop
+            bad = ~(ys <= hi) | ~np.isfinite(ys)
+            rows = np.flatnonzero(bad.any(axis=1))
+            if rows.size:
+                k = int(rows[0]) + 1
+                ts, ys, yps = ts[:k], ys[:k], yps[:k]
+                fail = _out_of_range(self.model, ts[-1], ys[-1], hi)
+        return ts, ys, yps, fail
 
     def close(self):
         pass
@@ -139,18 +147,22 @@ class _CBackend:
         self.ida_c = ida_c
         self.s = ida_c.Solver(model, rtol, atol, max_step)
 
-    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000):
+    def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000, hi=None):
         ida_c = self.ida_c
         names = self.model.state_names
         units = self.model.state_units
         try:
-            ts, ys, yps, err = self.s.segment(a, b, y, yp, t_hold, ic_step, max_steps)
+            ts, ys, yps, err = self.s.segment(a, b, y, yp, t_hold, ic_step, max_steps, hi)
         except ida_c.IDAError as exc:
             fn = _Residual(self.model)
             kind = "start" if exc.where in ("IDACalcIC", "IDAGetConsistentIC") else "step"
             return (np.array([a]), y[None, :], yp[None, :],
                     _Failure(kind, a, str(exc), _imbalanced(self.model, a, y, yp, fn)))
         fail = None
+        if err is not None and err.where == "interrupt":
+            return ts, ys, yps, _Failure("interrupt", float(ts[-1]), "interrupted", [])
+        if err is not None and err.where == "range":
+            return ts, ys, yps, _out_of_range(self.model, float(ts[-1]), ys[-1], hi)
         if err is not None:
             yl = ys[-1]
             cut = _cut_off(self.model, float(ts[-1]), ys[-1], yps[-1])
@@ -203,6 +215,9 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
 
     Defaults come from the circuit's ``simulation:`` settings. ``progress``,
     if given, is called as ``progress(t, t_end)`` after every segment.
+    With the C solver it is also called every 4096 steps inside a segment.
+    Ctrl-C stops the run with :class:`~hydrasim.errors.Interrupted`, which
+    carries the results so far (``partial``), as a failure does.
     ``solver``: ``"sundials"`` (IDA through its C API with compiled callbacks,
     the default when available), ``"sksundae"`` (``sksundae.ida.IDA``), or
     ``"auto"``; the environment variable ``HYDRASIM_SOLVER`` sets the default.
@@ -230,7 +245,10 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     edges = [0.0] + cuts + [t_end]
 
     atol = rtol * model.atol_scale
+    hi = state_limits(model, float(st.p_limit))
     backend = _backend(solver)(model, rtol, atol, max_step)
+    if progress is not None and hasattr(backend, "s"):
+        backend.s.on_chunk = lambda t: progress(t, t_end)
     ts, ys, yps = [], [], []         # solution on the output grid
     y = model.y0.copy()
     yp = np.zeros_like(y)
@@ -241,12 +259,16 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
                 continue
             # every internal step is returned (t, y, y'); the output grid is filled by
             # cubic Hermite interpolation, far cheaper than stopping IDA at each output
-            st_t, st_y, st_yp, fail = backend.segment(
-                a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)),
-                st.max_steps)
+            try:
+                st_t, st_y, st_yp, fail = backend.segment(
+                    a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)),
+                    st.max_steps, hi)
+            except KeyboardInterrupt:        # outside the compiled loop (or sksundae)
+                st_t, st_y, st_yp = np.array([a]), y[None, :], yp[None, :]
+                fail = _Failure("interrupt", a, "interrupted", [])
             inner = grid[(grid >= a) & (grid < b)] if k < len(edges) - 2 else \
                 grid[(grid >= a) & (grid <= b)]
-            if fail is None or fail.kind == "step":
+            if fail is None or fail.kind != "start":
                 tq = inner[inner <= st_t[-1]]
                 yq, ypq = hermite(st_t, st_y, st_yp, np.ascontiguousarray(tq))
                 ts.append(tq)
@@ -255,6 +277,16 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
             if fail is not None:
                 partial = _result(model, ts, ys, yps, {}, st, t_end) \
                     if ts and sum(map(len, ts)) else None
+                if partial is not None:
+                    why = {"interrupt": "interrupted (Ctrl-C)", "range": "a state left its range",
+                           "step": "IDA failed", "start": "IDA could not restart"}[fail.kind]
+                    partial.provenance["status"] = (
+                        f"partial: {why} at t = {fail.t:.6g} s of {t_end:g} s")
+                if fail.kind == "interrupt":
+                    raise Interrupted(fail.t, partial)
+                if fail.kind == "range":
+                    raise SolverError(f"{fail.message} Results up to t = {fail.t:.6g} s are "
+                                      "kept (error.partial).", fail.t, fail.states, partial)
                 if fail.kind == "start":
                     raise SolverError(
                         f"IDA could not start at t = {a:.6g} s: {fail.message}. No consistent "
@@ -271,6 +303,15 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
             yp = st_yp[-1].copy()
             if progress is not None:
                 progress(b, t_end)
+    except KeyboardInterrupt:          # between segments: keep the finished ones
+        n_kept = min(len(ts), len(ys), len(yps))
+        ts, ys, yps = ts[:n_kept], ys[:n_kept], yps[:n_kept]
+        partial = _result(model, ts, ys, yps, {}, st, t_end) if n_kept else None
+        t_stop = float(ts[-1][-1]) if n_kept and len(ts[-1]) else 0.0
+        if partial is not None:
+            partial.provenance["status"] = (
+                f"partial: interrupted (Ctrl-C) at t = {t_stop:.6g} s of {t_end:g} s")
+        raise Interrupted(t_stop, partial) from None
     finally:
         backend.close()
     wall = _time.perf_counter() - wall0
@@ -278,6 +319,34 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
              "wall_time": wall, "segments": len(edges) - 1, "n_states": model.n, "rtol": rtol,
              "solver": backend.name}
     return _result(model, ts, ys, yps, stats, st, t_end)
+
+
+def state_limits(model: Model, p_limit: float) -> np.ndarray:
+    """Upper limit of each state: ``p_limit`` for pressures, +inf otherwise
+    (every state must also stay finite)."""
+    units = np.array(model.state_units, dtype=object)
+    return np.where(units == "Pa", p_limit, np.inf).astype(np.float64)
+
+
+def _out_of_range(model: Model, t: float, y: np.ndarray, hi: np.ndarray) -> _Failure:
+    """Explain the first state that left its range at t: which, its value, and
+    (for a node pressure) what is connected to the node."""
+    bad = np.flatnonzero(~(y <= hi) | ~np.isfinite(y))
+    i = int(bad[0]) if bad.size else int(np.argmax(y - hi))
+    name, unit = model.state_names[i], model.state_units[i]
+    states = [f"{model.state_names[j]} (= {y[j]:.4g} {model.state_units[j]})" for j in bad[:4]]
+    if not np.isfinite(y[i]):
+        msg = (f"state {name} became {y[i]} at t = {t:.6g} s: the equations produced a "
+               "non-finite value (a division by a zero area, volume or mass, or an overflow)")
+        return _Failure("range", t, msg, states)
+    members = [f"{c}.{p}" for nd in model.nodes if nd.y_index == i for c, p in nd.node.members]
+    where = f" (node joining {', '.join(members)})" if members else ""
+    msg = (f"pressure {name}{where} reached {y[i] / 1e6:.4g} MPa at t = {t:.6g} s, above "
+           f"simulation.p_limit ({hi[i] / 1e6:.4g} MPa): flow is being forced into a volume "
+           "that cannot take it - a closed volume pumped with no relief valve, or a cylinder "
+           "driven against its end stop. Add a relief valve on that line (or raise p_limit "
+           "if such pressures are real).")
+    return _Failure("range", t, msg, states)
 
 
 def _cut_off(model: Model, t, y, yp) -> list[str]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import yaml
 
 from hydrasim.circuit import Circuit, Settings
@@ -136,7 +137,12 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
         msg = f"YAML syntax error: {exc.problem or exc.context}"
         if exc.context and exc.problem:
             msg += f" ({exc.context})"
-        errs.add(msg, mark.line + 1 if mark else None, mark.column + 1 if mark else None)
+        hint = None
+        if "'\\t'" in msg:
+            hint = "YAML does not allow a tab for indentation; indent with spaces"
+        elif "found character" in msg or "mapping values are not allowed" in msg:
+            hint = "quote text that holds ':' or starts with a special character"
+        errs.add(msg, mark.line + 1 if mark else None, mark.column + 1 if mark else None, hint)
         errs.raise_if_any("cannot load circuit")
     except yaml.YAMLError as exc:
         errs.add(f"YAML error: {exc}")
@@ -146,9 +152,15 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
     for key, line, col in loader.duplicates:
         errs.add(f"duplicate key {key!r}: the later value would silently replace the earlier",
                  line, col, "give every key once (component names must be unique)")
+    if doc is None:
+        errs.add("the circuit file holds only comments (no YAML content)", 1, None,
+                 "a circuit needs at least 'components:' and 'connections:'")
+        errs.raise_if_any("cannot load circuit")
     if not isinstance(doc, dict):
+        kind = {"LList": "a list", "str": "a single text value"}.get(type(doc).__name__,
+                                                                     type(doc).__name__)
         errs.add(f"the top level must be a mapping with keys {', '.join(TOP_KEYS)}; got "
-                 f"{type(doc).__name__}", 1, 1)
+                 f"{kind}", 1, 1)
         errs.raise_if_any("cannot load circuit")
 
     for k in doc:
@@ -158,7 +170,7 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
 
     fluid = _dataclass_from(Fluid, doc.get("fluid"), "fluid", errs, doc)
     settings = _dataclass_from(Settings, doc.get("simulation"), "simulation", errs, doc)
-    settings.max_steps = int(settings.max_steps)
+    settings.max_steps = int(settings.max_steps) if np.isfinite(settings.max_steps) else 1
     circuit = Circuit(str(doc.get("name", os.path.basename(source or "circuit"))), fluid,
                       settings, source, [ln + "\n" for ln in lines])
 
@@ -234,6 +246,7 @@ def _dataclass_from(cls, spec, section, errs, doc):
     if not isinstance(spec, dict):
         errs.add(f"'{section}' must be a mapping", *doc.key_pos.get(section, (1, 1)))
         return obj
+    unread = set()
     for k, v in spec.items():
         line, col = spec.key_pos.get(k, (None, None))
         if k not in cls.UNITS:
@@ -244,6 +257,11 @@ def _dataclass_from(cls, spec, section, errs, doc):
             setattr(obj, k, to_si(v, cls.UNITS[k]))
         except UnitError as exc:
             errs.add(f"{section}.{k}: {exc}", line, col)
+            unread.add(k)                            # no follow-on fault for it
+    for k, msg in obj.faults():
+        if k in spec and k not in unread:
+            line, col = spec.key_pos.get(k, (None, None))
+            errs.add(f"{section}.{k}: {msg}", line, col)
     return obj
 
 

@@ -466,7 +466,7 @@ def _evaluation_order(circuit, comps, port_node, drivers, add) -> list[str]:
     for i, ds in drivers.items():
         for d in ds:
             for m in members[i]:
-                if m != d:
+                if m not in ds:        # two drivers on a node are reported on their own
                     g.add_edge(d, m)
     try:
         return list(nx.lexicographical_topological_sort(g, key=list(comps).index))

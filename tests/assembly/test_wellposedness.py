@@ -35,8 +35,7 @@ components:
   tank: {type: tank}
 connections:
   - [src.port, o1.A]
-  - [o1.B, o2.A]
-  - [o2.B, o1.B]
+  - [o1.B, o2.A, o2.B]
   - [vol.port, tank.port]
 """)
     assert "no pressure reference" in msg and "src.port" in msg
@@ -148,9 +147,12 @@ connections:
     msg = faults("""\
 components:
   s: {type: position_sensor}
+  s2: {type: position_sensor}
   g: {type: gain}
+  g2: {type: gain}
 connections:
-  - [s.port, s.port]
+  - [s.port, s2.port]
   - [s.out, g.in]
+  - [s2.out, g2.in]
 """)
     assert "is not determined by any equation" in msg and "s.port.v" in msg

@@ -1,0 +1,4 @@
+# expect: 'components' must be a mapping
+components:
+  - tank
+  - pump

@@ -1,0 +1,2 @@
+# expect: 'components' must be a mapping
+name: nothing

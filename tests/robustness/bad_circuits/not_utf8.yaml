@@ -1,0 +1,3 @@
+components:
+  tank: {type: tank}
+  # Druck über

@@ -1,0 +1,2 @@
+# expect: only comments
+# nothing here

@@ -1,0 +1,4 @@
+# expect: YAML syntax error
+components:
+  tank: {type: tank}
+ vol: {type: volume, volume: 1 L}

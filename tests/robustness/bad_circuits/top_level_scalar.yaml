@@ -1,0 +1,2 @@
+# expect: top level must be a mapping
+just a sentence

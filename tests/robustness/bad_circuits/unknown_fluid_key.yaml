@@ -1,0 +1,12 @@
+# expect: unknown
+# expect: 'bulk_modulus'
+# at: 4
+fluid: {bulk_modulos: 1.5 GPa}
+components:
+  tank: {type: tank}
+  pump: {type: fixed_pump, displacement: 10 cm^3/rev, speed: 1500 rpm}
+  relief: {type: relief_valve, cracking_pressure: 20 MPa, max_flow: 100 L/min}
+  vol: {type: volume, volume: 1 L}
+connections:
+  - [tank.port, pump.inlet, relief.T]
+  - [pump.outlet, vol.port, relief.P]

@@ -1,0 +1,2 @@
+log: bad_meta
+terrain_before_m: {frame: [unclosed
