@@ -9,6 +9,7 @@ and stored in :attr:`Circuit.signals`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -34,6 +35,9 @@ class Settings:
     def faults(self) -> list[tuple[str, str]]:
         """(setting, message) for every value outside its sensible range."""
         out = []
+        for k in ("t_end", "output_step", "rtol", "max_step", "max_steps"):
+            if math.isinf(getattr(self, k)):
+                out.append((k, "must be finite (only p_limit may be inf: no limit)"))
         for k in ("t_end", "output_step", "p_limit"):
             if not getattr(self, k) > 0:
                 out.append((k, f"must be greater than zero, got {getattr(self, k):g} "

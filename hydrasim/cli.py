@@ -1,11 +1,15 @@
 """The ``hydrasim`` command line.
 
     hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
+    hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
+    hydrasim energy CIRCUIT.yaml [--t-end 2]
     hydrasim validate CIRCUIT.yaml
     hydrasim types [TYPE]
 
 Errors end with a non-zero exit code and one explained paragraph per fault,
-never a Python traceback.
+never a Python traceback (exit 1: bad input or a solver failure, with the
+results so far written to NAME.partial.csv; 130: Ctrl-C, likewise; 3: an
+internal error, with the traceback in a file for a bug report).
 """
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ import sys
 import time
 
 from hydrasim.errors import HydrasimError, Interrupted, SolverError
+from hydrasim.result import guard_outputs
 
 
 def _progress_printer(stream=sys.stderr):
@@ -49,16 +54,6 @@ def _keep_partial(exc: SolverError, path: str, inputs: list[str]) -> None:
     part.to_csv(path)
     exc.diagnostics[-1].message += (f"\nwrote the results up to t = {part.t[-1]:.6g} s "
                                     f"({len(part.t)} samples) to {path}")
-
-
-def guard_outputs(outputs: list[str], inputs: list[str]) -> None:
-    """Refuse to write any output over one of the user's input files."""
-    from hydrasim.result import same_file
-    for o in outputs:
-        for i in inputs:
-            if same_file(o, i):
-                raise HydrasimError(f"refusing to write {o}: it is the input file {i}; "
-                                    "give another output name with -o")
 
 
 def cmd_simulate(args) -> int:
@@ -119,6 +114,9 @@ def cmd_compare(args) -> int:
         cmp = compare.compare(circuit, log, progress=_progress_printer(), solver=args.solver,
                               extra_phases=phases)
     except SolverError as exc:
+        if exc.partial is not None:
+            from hydrasim.report import _sha
+            exc.partial.provenance.update(log=args.log, log_sha256=_sha(args.log, 64))
         os.makedirs(out, exist_ok=True)
         _keep_partial(exc, os.path.join(out, "simulated.partial.csv"), [args.circuit, args.log])
         raise
@@ -134,6 +132,20 @@ def cmd_compare(args) -> int:
     print(f"time: import {t_import:.2f} s, kernels {max(jit, t_jit):.2f} s, "
           f"solve {cmp.timing['solve']:.2f} s, report {t_report:.2f} s, "
           f"total {hydrasim.IMPORT_SECONDS + time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+def cmd_energy(args) -> int:
+    import hydrasim
+    from hydrasim import energy
+    circuit = hydrasim.load_circuit(args.circuit)
+    result = hydrasim.simulate(circuit, t_end=args.t_end, progress=_progress_printer())
+    acc, _ = energy.audit(result)
+    delivered = sum(acc.delivered.values())
+    print(f"{circuit.name}: energy account over {result.t[-1]:g} s "
+          f"(positive: drawn from the circuit, i.e. dissipated or stored; negative: delivered)")
+    print(acc.table())
+    print(f"delivered in total {delivered:.6g} J")
     return 0
 
 
@@ -209,6 +221,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="extra phase for per-phase metrics, in seconds (repeatable)")
     c.add_argument("--solver", choices=("auto", "sundials", "sksundae"), default=None)
     c.set_defaults(func=cmd_compare)
+    g = sub.add_parser("energy", help="run a circuit and print where its energy went, per "
+                       "component [J]")
+    g.add_argument("circuit", help="circuit YAML file")
+    g.add_argument("--t-end", type=float, default=None, help="simulated time [s]")
+    g.set_defaults(func=cmd_energy)
     e = sub.add_parser("envelope", help="working envelope of an excavator linkage (+ PNG)")
     e.add_argument("linkage", help="linkage YAML, e.g. linkage/excavator_20t.yaml")
     e.add_argument("-o", "--output", help="PNG to write (default envelope.png)")
@@ -243,6 +260,17 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head and closed
         sys.stderr.close()
         return 0
+    except Exception as exc:  # a bug in hydrasim, not the user's fault: say so, keep details
+        import tempfile
+        import traceback
+        fd, path = tempfile.mkstemp(prefix="hydrasim-crash-", suffix=".txt")
+        with os.fdopen(fd, "w") as f:
+            f.write(f"hydrasim {' '.join(argv or sys.argv[1:])}\n")
+            traceback.print_exc(file=f)
+        print(f"hydrasim {args.command}: internal error ({type(exc).__name__}: {exc}).\n"
+              f"This is a bug in hydrasim, not in your input; the details are in {path}. "
+              "Please report it with that file.", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print(f"\nhydrasim {args.command}: interrupted", file=sys.stderr)
         return 130

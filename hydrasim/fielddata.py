@@ -14,6 +14,7 @@ Pauses in time (a step over 5x the median) are listed in ``Log.time_gaps``.
 from __future__ import annotations
 
 import csv
+import math
 import io
 import os
 import re
@@ -179,7 +180,15 @@ def read_log(path, max_gap: float = 0.1, time_column: str = "time") -> Log:
             if cell == "" or cell.lower() in ("nan", "na", "null"):
                 continue
             try:
-                data[r, c] = float(cell)
+                data[r, c] = v = float(cell)
+                if math.isinf(v):
+                    raise OverflowError
+            except OverflowError:
+                if bad_cells < 5:
+                    errs.add(f"{names[c]!r}: {cell!r} is not a finite number (a logger's "
+                             "overflow mark?)", line, None,
+                             "leave the cell empty (or NaN) for a missing sample")
+                bad_cells += 1
             except ValueError:
                 if bad_cells < 5:
                     hint = "use '.' as the decimal mark" if re.fullmatch(r"-?\d+,\d+", cell) else None
@@ -194,7 +203,13 @@ def read_log(path, max_gap: float = 0.1, time_column: str = "time") -> Log:
     if len(data) < 2:
         errs.add(f"the log has {len(data)} data row(s); at least two are needed", first + 2)
         errs.raise_if_any("cannot read log")
-    data = data * np.array(scales) + np.array(offsets)
+    with np.errstate(over="ignore"):
+        data = data * np.array(scales) + np.array(offsets)
+    for c in np.flatnonzero(np.isinf(data).any(axis=0))[:5]:
+        r = int(np.flatnonzero(np.isinf(data[:, c]))[0])
+        errs.add(f"{names[c]!r}: the value on this line overflows when converted to SI "
+                 f"from [{raw_units[c]}]", int(lineno[r]), None, "check the value and its unit")
+    errs.raise_if_any("cannot read log")
     t = data[:, 0]
     nan_t = np.flatnonzero(np.isnan(t))
     for i in nan_t[:5]:

@@ -57,7 +57,7 @@ class Fluid:
 
     def faults(self) -> list[tuple[str, str]]:
         """(setting, message) for every value outside its physical range."""
-        out = []
+        out = [(k, "must be finite") for k in self.UNITS if not np.isfinite(getattr(self, k))]
         for k in ("density", "bulk_modulus", "polytropic_index", "p_atm", "cavitation_width",
                   "viscosity"):
             if not getattr(self, k) > 0:

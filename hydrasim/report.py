@@ -13,8 +13,7 @@ import os
 import numpy as np
 
 from hydrasim.compare import Comparison
-from hydrasim.errors import HydrasimError
-from hydrasim.result import atomic_write, now_iso
+from hydrasim.result import atomic_write, guard_outputs, now_iso
 
 SCALE = {"Pa": (1e-6, "MPa"), "m": (1e3, "mm"), "m/s": (1e3, "mm/s"), "N": (1e-3, "kN"),
          "m^3/s": (6e4, "L/min"), "rad": (180 / math.pi, "deg")}
@@ -126,10 +125,10 @@ def plot_group(cmp: Comparison, name: str, cols: list[str], path: str) -> None:
     os.replace(tmp, path)
 
 
-def _sha(path):
+def _sha(path, n=16):
     try:
         with open(path, "rb") as f:
-            return hashlib.sha256(f.read()).hexdigest()[:16]
+            return hashlib.sha256(f.read()).hexdigest()[:n]
     except OSError:
         return "-"
 
@@ -139,13 +138,15 @@ def write(cmp: Comparison, folder: str, circuit_path: str, inputs: list[str],
     """Write metrics.csv, one PNG per group and report.md into folder."""
     import hydrasim
     folder = os.path.abspath(folder)
-    for p in inputs:
-        if os.path.abspath(p) == folder or os.path.abspath(os.path.dirname(p)) == folder and \
-                os.path.basename(p) in ("metrics.csv", "report.md"):
-            raise HydrasimError(f"refusing to write the report over the input {p}")
+    names = ["metrics.csv", "report.md"] + [f"{cmp.log.name}_{g}.png" for g in
+                                            groups(cmp, group_spec)]
+    guard_outputs([os.path.join(folder, n) for n in names], inputs)
     os.makedirs(folder, exist_ok=True)
     written = []
     buf = io.StringIO()
+    buf.write(f"# hydrasim: {hydrasim.__version__}\n# date: {now_iso()}\n"
+              f"# circuit: {circuit_path}\n# circuit_sha256: {_sha(circuit_path, 64)}\n"
+              f"# log: {cmp.log.path}\n# log_sha256: {_sha(cmp.log.path, 64)}\n")
     w = csv.writer(buf, lineterminator="\n")
     keys = list(cmp.metrics[0].row()) if cmp.metrics else []
     w.writerow(keys)

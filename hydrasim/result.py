@@ -118,5 +118,15 @@ def same_file(a: str, b: str) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+def guard_outputs(outputs, inputs) -> None:
+    """Refuse to write any output over one of the user's input files."""
+    from hydrasim.errors import HydrasimError
+    for o in outputs:
+        for i in inputs:
+            if same_file(o, i):
+                raise HydrasimError(f"refusing to write {o}: it is the input file {i}; "
+                                    "give another output name (-o)")
+
+
 def now_iso() -> str:
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()

@@ -333,7 +333,7 @@ def _out_of_range(model: Model, t: float, y: np.ndarray, hi: np.ndarray) -> _Fai
     (for a node pressure) what is connected to the node."""
     bad = np.flatnonzero(~(y <= hi) | ~np.isfinite(y))
     i = int(bad[0]) if bad.size else int(np.argmax(y - hi))
-    name, unit = model.state_names[i], model.state_units[i]
+    name = model.state_names[i]
     states = [f"{model.state_names[j]} (= {y[j]:.4g} {model.state_units[j]})" for j in bad[:4]]
     if not np.isfinite(y[i]):
         msg = (f"state {name} became {y[i]} at t = {t:.6g} s: the equations produced a "
@@ -416,5 +416,7 @@ def _result(model: Model, ts, ys, yps, stats, st, t_end) -> Result:
     prov = {"hydrasim": hydrasim.__version__, "date": now_iso(), "circuit": circ.source or circ.name}
     if circ.source_lines:
         prov["circuit_sha256"] = hashlib.sha256("".join(circ.source_lines).encode()).hexdigest()
-    return Result(t, units=units, stats=stats, provenance=prov,
-                  states=(y, yp, index, lambda: model.observe(t, y, yp)))
+    result = Result(t, units=units, stats=stats, provenance=prov,
+                    states=(y, yp, index, lambda: model.observe(t, y, yp)))
+    result.model = model            # for audits (hydrasim.energy) and linearisation
+    return result

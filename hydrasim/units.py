@@ -36,8 +36,8 @@ def to_si(value, unit: str) -> float:
         return _to_base(value)
     if isinstance(value, (int, float)):
         v = float(value)
-        if not math.isfinite(v):
-            raise UnitError(f"expected a finite number, got {value!r}")
+        if math.isnan(v):
+            raise UnitError(f"expected a number, got {value!r}")
         return v
     if not isinstance(value, str):
         raise UnitError(f"expected a number or a quantity like '12 mm', got {type(value).__name__} {value!r}")
@@ -59,8 +59,8 @@ def to_si(value, unit: str) -> float:
         raise UnitError(
             f"{value!r} is {_dimname(q)}, but {describe(unit)} was expected") from None
     v = float(v)
-    if not math.isfinite(v):
-        raise UnitError(f"expected a finite number, got {value!r}")
+    if math.isnan(v):
+        raise UnitError(f"expected a number, got {value!r}")
     return v
 
 

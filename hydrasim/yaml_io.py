@@ -280,6 +280,11 @@ def _add_component(circuit: Circuit, name, spec, comps: LDict, errs: Collector) 
         errs.add(f"component {name!r} has no 'type'", line, col,
                  f"known types: {', '.join(sorted(REGISTRY))}")
         return
+    if not isinstance(typ, str):
+        tl, tc = spec.value_pos.get("type", (line, col))
+        errs.add(f"the type of {name!r} must be a type name, got {typ!r}", tl, tc,
+                 f"known types: {', '.join(sorted(REGISTRY))}")
+        return
     if typ not in REGISTRY:
         tl, tc = spec.value_pos.get("type", (line, col))
         errs.add(f"unknown component type {typ!r} for {name!r}", tl, tc,

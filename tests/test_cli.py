@@ -48,3 +48,26 @@ def test_refuses_to_overwrite_the_circuit(tmp_path):
     p = hydrasim("simulate", str(c), "--t-end", "0.01", "-o", str(c))
     assert p.returncode == 1
     assert c.read_text() == src
+
+
+def test_energy_account_on_the_command_line():
+    p = hydrasim("energy", str(ROOT / "circuits" / "open_centre_lift.yaml"), "--t-end", "1")
+    assert p.returncode == 0, p.stderr
+    assert "absorbed [J]" in p.stdout and "pump" in p.stdout and "delivered in total" in p.stdout
+
+
+def test_an_internal_error_is_reported_as_a_bug_with_its_traceback_in_a_file(monkeypatch, capsys):
+    import hydrasim.cli as cli
+
+    def broken(args):
+        raise ZeroDivisionError("float division by zero")
+    monkeypatch.setattr(cli, "cmd_types", broken)
+    assert cli.main(["types"]) == 3
+    err = capsys.readouterr().err
+    assert "internal error (ZeroDivisionError" in err and "bug in hydrasim" in err
+    assert "Traceback" not in err
+    path = err.split("details are in ")[1].split(". Please")[0]
+    text = open(path).read()
+    assert "Traceback" in text and "ZeroDivisionError" in text
+    import os
+    os.unlink(path)

@@ -84,6 +84,10 @@ def test_report_files_and_plot(tmp_path):
     img = mpimg.imread(tmp_path / "rep" / "run_vol.png")
     assert img.shape[0] > 600 and img.shape[1] > 800
     assert img[..., :3].std() > 0.05                      # not a blank canvas
+    head = (tmp_path / "rep" / "metrics.csv").read_text().splitlines()[:6]
+    import hashlib
+    assert f"# log_sha256: {hashlib.sha256(log.read_bytes()).hexdigest()}" in head
+    assert head[0].startswith("# hydrasim: ")
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "| `vol.p` | all |" in md and "![run_vol.png](run_vol.png)" in md
 

@@ -260,11 +260,17 @@ def assemble(circuit: Circuit) -> Model:
     for cname, kern in rows:
         c = comps[cname]
         kid.append(dispatch.kernel_id(kern))
-        p = [float(v) for v in c.pack(fluid)]
+        try:
+            p = [float(v) for v in c.pack(fluid)]
+        except (ArithmeticError, ValueError) as exc:
+            add(f"{c.type_name} {cname!r}: its parameters give no usable model ({exc}); "
+                "check their values and units", cname)
+            continue
         P += p
         I += index[cname]
         poff.append(len(P))
         ioff.append(len(I))
+    errs.raise_if_any(f"circuit {circuit.name!r} cannot be assembled")
     sout_rows, acc_rows = [], []
     for cname, c in comps.items():
         for port, state in c.state_outputs.items():

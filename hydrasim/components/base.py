@@ -33,6 +33,7 @@ matter except for signals and driven nodes, which the assembler sorts.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -261,7 +262,19 @@ def convert(p: Param, value):
     return v
 
 
+#: no parameter of a hydraulic machine is this large in SI units (stiffnesses ~1e12 N/m,
+#: bulk moduli ~1e9 Pa); a larger value is a unit slip or garbage and would overflow
+PLAUSIBLE = 1e18
+
+
 def _check(p: Param, arr: np.ndarray) -> None:
+    if np.any(np.isinf(arr)) and not (isinstance(p.default, float) and math.isinf(p.default)):
+        raise UnitError(f"expected a finite number, got {_fmt(arr)} (inf is only allowed "
+                        "where it means 'no limit', as for u_max or wall_bulk_modulus)")
+    fin = arr[np.isfinite(arr)]
+    if np.any(np.abs(fin) > PLAUSIBLE):
+        raise UnitError(f"{_fmt(arr)} {p.unit} is implausibly large (over {PLAUSIBLE:g} in SI "
+                        "units); check the value and its unit")
     if p.check == "positive" and np.any(arr <= 0):
         raise UnitError(f"must be greater than zero, got {_fmt(arr)} {p.unit}")
     if p.check == "nonnegative" and np.any(arr < 0):

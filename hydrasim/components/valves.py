@@ -130,7 +130,9 @@ def relief_valve_kernel(t, y, yp, res, w, P, I):
         res[s] = tau * yp[s] - (k_target - k)
     else:
         res[s] = k - k_target
-    q = k * dp / math.sqrt(math.sqrt(dp * dp + p_tr * p_tr))
+    # a lagging opening can undershoot zero by the solver's error: a negative
+    # opening would pump against the pressure drop, so the flow sees k >= 0
+    q = (k if k > 0.0 else 0.0) * dp / math.sqrt(math.sqrt(dp * dp + p_tr * p_tr))
     w[a + 1] -= q
     w[b + 1] += q
     w[o] = q
@@ -158,7 +160,8 @@ class ReliefValve(Component):
         b1       = sqrt(p_ref)/k_cs + max(dp, 0)/(k_cf sqrt(p_ref))
         k_target = clip((dp - p_crack)/b1, 0, max_flow/sqrt(p_ref))
         tau dk/dt = k_target - k
-        Q_PT     = k sqrt(dp)            (regularised near dp = 0)
+        Q_PT     = max(k, 0) sqrt(dp)    (regularised near dp = 0; a lagging
+                                          k that undershoots 0 passes no flow)
 
     With only ``flow_gradient``: ``Q ~ k_cs (dp - p_crack) sqrt(dp/p_ref)``,
     i.e. the override is about ``Q / k_cs`` near the reference pressure.

@@ -1,4 +1,4 @@
-# expect: volume
+# expect: expected a finite number
 # at: 7
 components:
   tank: {type: tank}

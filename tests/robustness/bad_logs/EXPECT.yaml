@@ -22,3 +22,5 @@ meta_not_mapping.csv: {stage: read, expect: ["meta file must be a YAML mapping"]
 missing_drive_column.csv: {stage: compare, expect: ["no column 'boom.cmd'", "channels.drive"]}
 wrong_unit_for_channel.csv: {stage: compare, expect: ["'boom_cyl.p_cap' is in [m]", "[Pa]", "fix the unit"]}
 angle_in_pressure_unit.csv: {stage: compare, expect: ["'boom.angle' is in [bar]", "[rad]"]}
+overflow_cell.csv: {stage: read, expect: ["'-inf' is not a finite number", "leave the cell empty"], at: 5}
+overflow_in_si.csv: {stage: read, expect: ["overflows when converted to SI from [bar]"], at: 5}
