@@ -109,13 +109,43 @@ def row(name, b, extra=""):
             f"{b['nfev']} + {b['jac_calls']} | {b['njev']} | {b['err']:.1e} |{extra}")
 
 
+CALIBRATION = [("boom_cyl.viscous_friction", (1e3, 1e6)), ("arm_cyl.viscous_friction", (1e3, 1e6)),
+               ("bucket_cyl.viscous_friction", (1e3, 1e6)),
+               ("boom_cyl.coulomb_friction", (10.0, 2e4)), ("fluid.bulk_modulus", (5e8, 2e9))]
+
+
+def bench_calibration(repeat):
+    """Issue 6 target: 5 parameters on one 16 s excavator log, one start,
+    both cores for the Jacobian columns."""
+    import hydrasim
+    from hydrasim.calibration import calibrate, fit_params
+    from hydrasim.fielddata import read_log
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    log = read_log(ROOT / "data" / "excavator-field" / "boom_updown.csv")
+    params = fit_params(c, dict(CALIBRATION))
+    walls, runs = [], 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        cal = calibrate(c, [log], params, starts=1)
+        walls.append(time.perf_counter() - t0)
+    return statistics.median(walls), min(walls), max(walls), cal
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rtol", type=float, default=None, help="override every circuit's rtol")
     ap.add_argument("--markdown", help="also write the tables to this file")
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
+    ap.add_argument("--calibration", action="store_true",
+                    help="only the calibration case (5 parameters, one excavator log)")
     args = ap.parse_args(argv)
+    if args.calibration:
+        med, lo, hi, cal = bench_calibration(args.repeat)
+        print(f"machine: {machine()}\ncalibration, 5 parameters on boom_updown (16 s), 1 start, "
+              f"{os.cpu_count()} processes: median {med:.1f} s of {args.repeat} "
+              f"(min {lo:.1f}, max {hi:.1f}); cost {cal.cost_start:.4g} -> {cal.cost:.4g}")
+        return
     head = ("| case | states | rtol | simulated [s] | wall, solve [ms] | wall, + all traces [ms] "
             "| real-time factor | IDA steps | residual calls (steps + Jacobians) | Jacobians "
             "| max error / range |")

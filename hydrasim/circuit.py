@@ -78,6 +78,7 @@ class Circuit:
         self._node_labels: dict[tuple[str, str], str] = {}
         self._joined: list[tuple[list[tuple[str, str]], Location]] = []
         self.channels: dict = {}
+        self.calibration: dict = {}     # YAML 'calibration:' (parameters to fit, bounds)
         #: initial node values {(component, port): {"p" | "x" | "v": value}}
         self.initial: dict[tuple[str, str], dict[str, float]] = {}
 

@@ -2,6 +2,7 @@
 
     hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
     hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
+    hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
     hydrasim energy CIRCUIT.yaml [--t-end 2]
     hydrasim validate CIRCUIT.yaml
     hydrasim types [TYPE]
@@ -135,6 +136,78 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_calibrate(args) -> int:
+    import hydrasim
+    from hydrasim.calibration import calibrate, fit_params, parse_bounds
+    from hydrasim.calibration.replay import ParamRef
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.fielddata import read_log
+    from hydrasim.report import _sha
+    from hydrasim.result import atomic_write, now_iso
+    circuit = hydrasim.load_circuit(args.circuit)
+    logs = [read_log(p) for p in args.logs]
+    specs = {}
+    declared = list(((circuit.calibration or {}).get("parameters") or {}))
+    for item in args.fit or declared:
+        key, _, bounds = item.partition("=")
+        ref = ParamRef.parse(key, circuit)
+        specs[ref.key] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+    if not specs:
+        raise HydrasimError("nothing to fit: give --fit COMPONENT.PARAM[=LOW..HIGH] (repeatable) "
+                            "or list parameters under calibration.parameters in the circuit")
+    stem, _ = os.path.splitext(args.circuit)
+    out = args.output or f"{stem}.calibrated.yaml"      # beside the circuit: relative paths hold
+    guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []))
+    params = fit_params(circuit, specs)
+    with open(args.circuit, encoding="utf-8") as f:
+        text = f.read()
+    try:                                   # the file to be written must load: check it first
+        hydrasim.loads_circuit(calibrated_text(text, [(p.ref.key, p.nominal, p.unit)
+                                                      for p in params], []), out)
+    except HydrasimError as exc:
+        raise HydrasimError(f"the calibrated circuit could not be loaded from {out}:\n{exc}\n"
+                            "(a file the circuit names by a relative path is not found from "
+                            "there; write it beside the circuit, the default)") from None
+    channels = args.channels.split(",") if args.channels else \
+        (circuit.calibration or {}).get("channels")
+    holdout = [read_log(p) for p in args.holdout or []]
+    cal = calibrate(circuit, logs, params, channels=channels, starts=args.starts,
+                    workers=args.workers, holdout=holdout)
+    print(f"{circuit.name}: {len(params)} parameters fitted on {len(logs)} log(s), "
+          f"{cal.n_samples} residuals ({cal.n_effective:.0f} effective), "
+          f"{len(cal.starts)} starts, {cal.wall:.1f} s\n")
+    print(cal.table())
+    if len(params) > 1:
+        print("\ncorrelation:")
+        for p, row in zip(params, cal.corr):
+            print(f"  {p.ref.key:32s} " + " ".join(f"{v:6.2f}" for v in row))
+    spread = [c for _, c in cal.starts]
+    print(f"\ncost 0.5*sum(r^2): {cal.cost_start:.6g} at the start values -> {cal.cost:.6g}"
+          f" (starts ended at {min(spread):.6g} .. {max(spread):.6g})")
+    print(f"\n{'log':20s} {'channel':24s} {'R before':>9s} {'R after':>8s} "
+          f"{'NRMSE before':>13s} {'NRMSE after':>12s}")
+    for title, rows in (("fitted on", zip(cal.metrics_before, cal.metrics_after)),
+                        ("held out", zip(cal.holdout_before, cal.holdout_after))):
+        rows = list(rows)
+        if rows:
+            print(f"-- {title}")
+        for a, b in rows:
+            print(f"{a.phase:20s} {a.channel:24s} {a.r:9.4f} {b.r:8.4f} {100 * a.nrmse:12.2f}% "
+                  f"{100 * b.nrmse:11.2f}%")
+    header = [f"calibrated by hydrasim {hydrasim.__version__} on {now_iso()} from "
+              f"{args.circuit} (sha256 {_sha(args.circuit)})",
+              "logs: " + ", ".join(f"{p} (sha256 {_sha(p)})" for p in args.logs)]
+    for p, v, (a, b) in zip(params, cal.values, cal.ci95):
+        header.append(f"  {p.ref.key}: {p.nominal:.6g} -> {v:.6g} {p.unit} "
+                      f"(95 % interval {a:.6g} .. {b:.6g})")
+    new = calibrated_text(text, [(p.ref.key, v, p.unit) for p, v in zip(params, cal.values)],
+                          header)
+    hydrasim.loads_circuit(new, out)          # the written file must load
+    atomic_write(out, new)
+    print(f"\nwrote {out} (the fitted values in place; {args.circuit} is unchanged)")
+    return 0
+
+
 def cmd_energy(args) -> int:
     import hydrasim
     from hydrasim import energy
@@ -221,6 +294,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="extra phase for per-phase metrics, in seconds (repeatable)")
     c.add_argument("--solver", choices=("auto", "sundials", "sksundae"), default=None)
     c.set_defaults(func=cmd_compare)
+    k = sub.add_parser("calibrate", help="fit circuit parameters to field logs; write a "
+                       "calibrated copy of the circuit")
+    k.add_argument("circuit", help="circuit YAML with a 'channels:' map")
+    k.add_argument("logs", nargs="+", help="field log CSV(s) to fit on")
+    k.add_argument("--fit", action="append", metavar="COMP.PARAM[=LOW..HIGH]",
+                   help="parameter to fit, with bounds in its unit, e.g. "
+                   "'cyl.coulomb_friction=0..2000 N' (repeatable; default: the circuit's "
+                   "calibration.parameters)")
+    k.add_argument("--holdout", action="append", metavar="LOG",
+                   help="a log not fitted on: its metrics before and after (repeatable)")
+    k.add_argument("--channels", help="comma-separated log columns to fit (default: all "
+                   "compared channels)")
+    k.add_argument("--starts", type=int, default=1, help="multistart: the start values plus "
+                   "N-1 Latin-hypercube points in the bounds (default 1; use 3-5 where the fit "
+                   "may have local minima: the output shows where each start ended)")
+    k.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    k.add_argument("-o", "--output", help="calibrated circuit to write "
+                   "(default: CIRCUIT.calibrated.yaml beside the circuit)")
+    k.set_defaults(func=cmd_calibrate)
     g = sub.add_parser("energy", help="run a circuit and print where its energy went, per "
                        "component [J]")
     g.add_argument("circuit", help="circuit YAML file")

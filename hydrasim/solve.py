@@ -246,7 +246,10 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
 
     atol = rtol * model.atol_scale
     hi = state_limits(model, float(st.p_limit))
-    backend = _backend(solver)(model, rtol, atol, max_step)
+    try:
+        backend = _backend(solver)(model, rtol, atol, max_step)
+    except KeyboardInterrupt:         # while loading or compiling the solver
+        raise Interrupted(0.0, None) from None
     if progress is not None and hasattr(backend, "s"):
         backend.s.on_chunk = lambda t: progress(t, t_end)
     ts, ys, yps = [], [], []         # solution on the output grid

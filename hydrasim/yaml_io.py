@@ -34,7 +34,7 @@ from hydrasim.fluid import Fluid
 from hydrasim.units import UnitError, describe, to_si
 
 TOP_KEYS = ("name", "description", "fluid", "simulation", "components", "connections",
-            "initial", "channels", "templates")   # templates: YAML anchors to reuse, ignored
+            "initial", "channels", "calibration", "templates")   # templates: YAML anchors to reuse, ignored
 MAX_BYTES = 20 * 1024 * 1024
 
 
@@ -235,6 +235,7 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
                 errs.add(f"initial {var} of {ref}: {exc}", line, col)
         circuit.initial[cp] = out
     circuit.channels = doc.get("channels", {}) or {}
+    circuit.calibration = doc.get("calibration", {}) or {}
     errs.raise_if_any(f"cannot load circuit {source or ''}".strip())
     return circuit
 

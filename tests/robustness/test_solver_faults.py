@@ -6,7 +6,6 @@ import select
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -116,16 +115,19 @@ simulation: {t_end: 10000 s, max_step: 10 us}
 
 
 def test_interrupt_in_process_keeps_partial_result():
+    """SIGINT sent once the run is past 1 s of simulated time (from the
+    progress callback, so the test does not depend on the machine's speed)."""
     c = hydrasim.loads_circuit(LONG_RUN, "long.yaml")
-    timer = threading.Timer(1.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(Interrupted) as e:
-            hydrasim.simulate(c)
-    finally:
-        timer.cancel()
+
+    def progress(t, t_end):
+        if t > 1.0 and not sent:
+            sent.append(t)
+            os.kill(os.getpid(), signal.SIGINT)
+    sent = []
+    with pytest.raises(Interrupted) as e:
+        hydrasim.simulate(c, progress=progress)
     part = e.value.partial
-    assert part is not None and 0.0 < part.t[-1] < 10000
+    assert part is not None and sent[0] - 1e-3 <= part.t[-1] < 10000     # 1 ms output grid
     assert np.all(np.diff(part.t) > 0)
     assert np.all(np.isfinite(part["cyl.x"]))
     assert "interrupted" in part.provenance["status"]

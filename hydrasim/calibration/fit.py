@@ -1,0 +1,291 @@
+"""Least-squares calibration of declared circuit parameters on field logs.
+
+Residual: for every log, every compared channel, every sample,
+``(simulated - measured) / range(measured)`` (so pressures in Pa and angles
+in rad weigh alike), concatenated. Parameters are fitted in scaled
+coordinates: ``log(x)`` when the lower bound is positive (scale-like
+parameters), ``(x - lo) / (hi - lo)`` otherwise. Several starts (the nominal
+value and a Latin hypercube in the box) each run bounded trust-region least
+squares (scipy ``least_squares``) with forward-difference Jacobians whose
+columns are simulated in parallel processes (one replay per log and process,
+built once). The best start is reported with:
+
+- standard errors from the Jacobian at the optimum,
+  ``cov = s^2 (J^T J)^-1``, ``s^2 = SSR / (m - n)``, with ``m`` replaced by
+  the effective number of samples ``m (1 - rho) / (1 + rho)`` (``rho``:
+  lag-one autocorrelation of the residual; model-error residuals of a
+  dynamic system are far from white, and ignoring that makes intervals
+  too narrow);
+- 95 % intervals ``x +- 1.96 sd`` (mapped through the scaling);
+- the parameter correlation matrix;
+- every start's final cost (a spread shows local minima).
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import qmc
+
+from hydrasim.calibration.replay import ParamRef, Replay, parse_bounds
+from hydrasim.circuit import Circuit
+from hydrasim.compare import metrics
+from hydrasim.errors import HydrasimError
+from hydrasim.fielddata import Log
+
+
+@dataclass
+class FitParam:
+    """A parameter to fit: reference, bounds [SI] and nominal (start) value."""
+    ref: ParamRef
+    lo: float
+    hi: float
+    nominal: float
+    unit: str
+
+    @property
+    def log_scale(self) -> bool:
+        return self.lo > 0
+
+    def to_u(self, x):
+        if self.log_scale:
+            return math.log(x)
+        return (x - self.lo) / (self.hi - self.lo)
+
+    def from_u(self, u):
+        if self.log_scale:
+            return math.exp(u)
+        return self.lo + u * (self.hi - self.lo)
+
+    def dx_du(self, x):
+        return x if self.log_scale else self.hi - self.lo
+
+    def u_bounds(self):
+        return (self.to_u(self.lo), self.to_u(self.hi))
+
+
+def fit_params(circuit: Circuit, specs: dict[str, tuple[float, float] | None]) -> list[FitParam]:
+    """FitParams from {'comp.param': (lo, hi) or None}; None takes the bounds
+    from the circuit's ``calibration.parameters`` or nominal / 10 .. nominal x 10."""
+    declared = ((circuit.calibration or {}).get("parameters") or {}) if \
+        isinstance(circuit.calibration, dict) else {}
+    out = []
+    for key, bounds in specs.items():
+        ref = ParamRef.parse(key, circuit)
+        unit = ref.unit(circuit)
+        nominal = ref.get(circuit)
+        if bounds is None and key in declared:
+            bounds = _declared_bounds(key, declared[key], unit)
+        if bounds is None:
+            if not (math.isfinite(nominal) and nominal > 0):
+                raise HydrasimError(
+                    f"parameter {key}: its value is {nominal:g} {unit}, so no default range "
+                    f"(nominal / 10 .. x 10) exists; give bounds, e.g. --fit '{key}=0..1000 "
+                    f"{unit}', or in the circuit under calibration.parameters")
+            bounds = (nominal / 10, nominal * 10)
+        lo, hi = bounds
+        if not math.isfinite(nominal) or not lo <= nominal <= hi:
+            nominal = math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
+        out.append(FitParam(ref, float(lo), float(hi), float(nominal), unit))
+    return out
+
+
+def _declared_bounds(key, spec, unit):
+    from hydrasim.units import UnitError, to_si
+    if isinstance(spec, str):
+        return parse_bounds(spec, unit)
+    if isinstance(spec, dict) and "min" in spec and "max" in spec:
+        try:
+            return to_si(spec["min"], unit), to_si(spec["max"], unit)
+        except UnitError as exc:
+            raise HydrasimError(f"calibration.parameters.{key}: {exc}") from None
+    raise HydrasimError(f"calibration.parameters.{key}: give bounds as 'LOW..HIGH' "
+                        f"or {{min: .., max: ..}} in {unit}")
+
+
+@dataclass
+class Calibration:
+    """Outcome of :func:`calibrate`."""
+    params: list[FitParam]
+    values: np.ndarray
+    std: np.ndarray
+    ci95: np.ndarray                 # (n, 2)
+    corr: np.ndarray
+    cost_start: float                # 0.5 * sum r^2 at the nominal values
+    cost: float
+    starts: list[tuple[np.ndarray, float]]
+    metrics_before: list = field(default_factory=list)
+    metrics_after: list = field(default_factory=list)
+    holdout_before: list = field(default_factory=list)     # logs not used for the fit
+    holdout_after: list = field(default_factory=list)
+    n_samples: int = 0
+    n_effective: float = 0.0
+    wall: float = 0.0
+    runs: int = 0
+
+    def table(self) -> str:
+        rows = [f"{'parameter':32s} {'start':>12s} {'fitted':>12s} {'95 % interval':>27s}  unit"]
+        for p, v, (a, b) in zip(self.params, self.values, self.ci95):
+            rows.append(f"{p.ref.key:32s} {p.nominal:12.5g} {v:12.5g} "
+                        f"[{a:11.5g}, {b:11.5g}]  {p.unit}")
+        return "\n".join(rows)
+
+
+# ---- worker side: one Replay per log, built once per process -------------------------
+_STATE: dict = {}
+
+
+def _init(circuit, logs, refs, channels, solver, rtol):
+    _STATE["replays"] = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
+
+
+def _residual(x) -> np.ndarray:
+    parts = []
+    for rp in _STATE["replays"]:
+        try:
+            sim = rp.run(x)
+        except HydrasimError as exc:     # a parameter set the solver cannot run: a large cost
+            _STATE["last_error"] = str(exc)
+            return None
+        for col, y in sim.items():
+            meas = rp.measured[col]
+            ok = np.isfinite(meas)
+            span = np.ptp(meas[ok]) or 1.0
+            r = np.where(ok, (y - meas) / span, 0.0)
+            parts.append(r)
+    return np.concatenate(parts)
+
+
+def _residual_u(args):
+    params, u = args
+    return _residual([p.from_u(ui) for p, ui in zip(params, u)])
+
+
+def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None):
+    """One bounded least-squares run from u0; the Jacobian's columns (forward
+    differences, step 1e-3 in scaled coordinates) run in the pool if given."""
+    lo = np.array([p.u_bounds()[0] for p in params])
+    hi = np.array([p.u_bounds()[1] for p in params])
+    state = {"n": None, "u": None, "r": None}
+    h = 1e-3
+
+    def checked(r):
+        if r is None:
+            if state["n"] is None:
+                raise HydrasimError(f"the model cannot run at the start values: "
+                                    f"{_STATE.get('last_error')}")
+            return np.full(state["n"], 10.0)        # penalty: the optimiser steps back
+        state["n"] = len(r)
+        return r
+
+    def fun(u):
+        r = checked(_residual_u((params, u)))
+        state["u"], state["r"] = np.array(u), r
+        return r
+
+    def jac(u):
+        u = np.asarray(u, float)
+        if state["u"] is None or not np.array_equal(state["u"], u):
+            fun(u)
+        r0 = state["r"]
+        steps = []
+        for j in range(len(u)):
+            uj = u.copy()
+            d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
+            uj[j] += d
+            steps.append((uj, d))
+        jobs = [(params, uj) for uj, _ in steps]
+        cols = list(pool.map(_residual_u, jobs)) if pool is not None else \
+            [_residual_u(j) for j in jobs]
+        return np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
+
+    sol = least_squares(fun, np.clip(u0, lo, hi), jac=jac, bounds=(lo, hi), method="trf",
+                        x_scale=1.0, max_nfev=max_nfev, xtol=1e-7, ftol=1e-8)
+    return sol.x, float(sol.cost), sol.jac, sol.fun
+
+
+def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
+              channels: list[str] | None = None, starts: int = 1, workers: int | None = None,
+              max_nfev: int = 60, solver: str | None = None, seed: int = 0,
+              rtol: float | None = None, holdout: list[Log] | None = None) -> Calibration:
+    """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
+
+    ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
+    to at most 1e-7): the solver's error is noise on the cost, and the
+    finite-difference Jacobian divides it by the step. ``holdout``: logs
+    not fitted on, whose metrics are reported before and after."""
+    t0 = time.perf_counter()
+    refs = [p.ref for p in params]
+    if rtol is None:
+        rtol = min(float(circuit.settings.rtol), 1e-7)
+    _init(circuit, logs, refs, channels, solver, rtol)
+    nominal = np.array([p.nominal for p in params])
+    r0 = _residual(nominal)
+    if r0 is None:
+        raise HydrasimError(f"the model cannot run at the nominal values: {_STATE['last_error']}")
+    before = _metrics(nominal)
+    u_nom = np.array([p.to_u(p.nominal) for p in params])
+    u_starts = [u_nom]
+    if starts > 1:
+        lo = np.array([p.u_bounds()[0] for p in params])
+        hi = np.array([p.u_bounds()[1] for p in params])
+        lhs = qmc.LatinHypercube(d=len(params), seed=seed).random(starts - 1)
+        u_starts += list(lo + lhs * (hi - lo))
+    workers = workers or os.cpu_count() or 1
+    if workers > 1:
+        with ProcessPoolExecutor(workers, initializer=_init,
+                                 initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
+            outs = [_solve(params, u, max_nfev, ex) for u in u_starts]
+    else:
+        outs = [_solve(params, u, max_nfev) for u in u_starts]
+    best = min(range(len(outs)), key=lambda k: outs[k][1])
+    u, cost, jac, res = outs[best]
+    x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
+    # uncertainty from the Jacobian in scaled coordinates, mapped to physical units
+    m, n = jac.shape
+    rho = _lag1(res)
+    m_eff = max(m * (1 - rho) / (1 + rho), n + 1.0)
+    s2 = 2 * cost / max(m_eff - n, 1.0)
+    jtj = jac.T @ jac * (m_eff / m)
+    try:
+        cov_u = s2 * np.linalg.inv(jtj)
+    except np.linalg.LinAlgError:
+        cov_u = np.full((n, n), np.inf)
+    sd_u = np.sqrt(np.clip(np.diag(cov_u), 0, np.inf))
+    std = np.array([abs(p.dx_du(xi)) * s for p, xi, s in zip(params, x, sd_u)])
+    ci = np.array([[p.from_u(ui - 1.96 * s), p.from_u(ui + 1.96 * s)]
+                   for p, ui, s in zip(params, u, sd_u)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov_u / np.outer(sd_u, sd_u)
+    after = _metrics(x)
+    starts_out = [(np.array([p.from_u(ui) for p, ui in zip(params, o[0])]), o[1]) for o in outs]
+    runs = sum(rp.runs for rp in _STATE["replays"])
+    hold_before, hold_after = [], []
+    if holdout:
+        _init(circuit, holdout, refs, channels, solver, rtol)
+        hold_before, hold_after = _metrics(nominal), _metrics(x)
+    return Calibration(params, x, std, ci, corr, float(0.5 * np.sum(r0 ** 2)), cost, starts_out,
+                       before, after, hold_before, hold_after, m, m_eff,
+                       time.perf_counter() - t0, runs)
+
+
+def _lag1(r: np.ndarray) -> float:
+    r = r - r.mean()
+    d = float(np.dot(r, r))
+    return float(np.clip(np.dot(r[1:], r[:-1]) / d, 0.0, 0.999)) if d > 0 else 0.0
+
+
+def _metrics(x) -> list:
+    rows = []
+    for rp in _STATE["replays"]:
+        sim = rp.run(x)
+        for c in rp.channels:
+            m = metrics(rp.t, sim[c.column], rp.measured[c.column], c.column, "")
+            m.phase = rp.log.name
+            rows.append(m)
+    return rows

@@ -1,0 +1,186 @@
+"""A circuit replaying one field log, prepared once and re-run with new
+parameter values: the inner loop of calibration.
+
+The circuit is copied, driven by the log (``channels.drive``), given the
+log's initial values (``channels.initial``) and assembled once. A new
+parameter value is written into the assembled model in place (the
+component's packed parameters, or the fluid vector), so a run costs one IDA
+solve; parameters that set initial states trigger a re-assembly.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hydrasim.assembly import assemble
+from hydrasim.circuit import Circuit
+from hydrasim.compare import Channel, apply_drive, apply_initial, channel_map
+from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
+from hydrasim.fielddata import Log
+from hydrasim.units import UnitError
+
+
+@dataclass(frozen=True)
+class ParamRef:
+    """``component.parameter`` or ``fluid.setting``."""
+    owner: str
+    name: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.owner}.{self.name}"
+
+    @staticmethod
+    def parse(text: str, circuit: Circuit) -> "ParamRef":
+        owner, _, name = str(text).strip().rpartition(".")
+        if not owner:
+            raise HydrasimError(f"parameter {text!r}: write component.parameter, e.g. "
+                                "cyl.coulomb_friction (or fluid.bulk_modulus)")
+        if owner == "fluid":
+            if name not in circuit.fluid.UNITS:
+                raise HydrasimError(f"parameter {text!r}: the fluid has no setting {name!r}"
+                                    + _hint(name, circuit.fluid.UNITS))
+            return ParamRef(owner, name)
+        if owner not in circuit.graph:
+            raise HydrasimError(f"parameter {text!r}: no component {owner!r}"
+                                + _hint(owner, list(circuit.graph.nodes)))
+        comp = circuit.component(owner)
+        names = [p.name for p in comp.params]
+        if name not in names:
+            raise HydrasimError(f"parameter {text!r}: {owner} ({comp.type_name}) has no "
+                                f"parameter {name!r}" + _hint(name, names))
+        if comp.param(name).kind != "float":
+            raise HydrasimError(f"parameter {text!r} is not a number that can be fitted")
+        return ParamRef(owner, name)
+
+    def unit(self, circuit: Circuit) -> str:
+        if self.owner == "fluid":
+            return circuit.fluid.UNITS[self.name]
+        return circuit.component(self.owner).param(self.name).unit
+
+    def get(self, circuit: Circuit) -> float:
+        if self.owner == "fluid":
+            return float(getattr(circuit.fluid, self.name))
+        return float(circuit.component(self.owner)[self.name])
+
+    def set(self, circuit: Circuit, value: float) -> None:
+        if self.owner == "fluid":
+            setattr(circuit.fluid, self.name, float(value))
+        else:
+            circuit.component(self.owner).values[self.name] = float(value)
+
+
+def _hint(word, choices) -> str:
+    s = suggest(word, choices)
+    return f"; {s}" if s else ""
+
+
+#: parameters that set initial states: changing one needs a new assembly
+_INITIAL = ("x_init", "v_init", "p_init", "p_A_init", "p_B_init", "volume_init")
+
+
+class Replay:
+    """``circuit`` driven by ``log``; :meth:`run` simulates with given values
+    of ``params`` and returns the compared channels on the log's time base."""
+
+    def __init__(self, circuit: Circuit, log: Log, params: list[ParamRef],
+                 channels: list[str] | None = None, solver: str | None = None,
+                 rtol: float | None = None):
+        self.circuit = copy.deepcopy(circuit)
+        self.log = log
+        self.params = list(params)
+        self.solver = solver
+        self.rtol = rtol
+        drive, chans, self.ref = channel_map(self.circuit)
+        apply_drive(self.circuit, log, drive)
+        apply_initial(self.circuit, log, self.ref)
+        if channels:
+            known = {c.column: c for c in chans}
+            bad = [c for c in channels if c not in known]
+            if bad:
+                raise HydrasimError([Diagnostic(
+                    f"channel {b!r} is not in the circuit's channels.compare"
+                    + _hint(b, known), Location(circuit.source)) for b in bad])
+            chans = [known[c] for c in channels]
+        missing = [c.column for c in chans if c.column not in log]
+        if missing:
+            raise HydrasimError([Diagnostic(
+                f"log {log.path} has no column {m!r} (channels.compare); columns present: "
+                f"{', '.join(log.columns)}", Location(log.path, 1)) for m in missing])
+        self.channels: list[Channel] = chans
+        self.t = log.t - log.t[0]
+        self.measured = {c.column: log.column(c.column) for c in chans}
+        self.nominal = np.array([p.get(self.circuit) for p in self.params])
+        self.model = assemble(self.circuit)
+        self.runs = 0
+
+    # ---- parameters into the assembled model -----------------------------------------
+    def _apply(self, values) -> None:
+        model = self.model
+        reassemble = False
+        touched = set()
+        for p, v in zip(self.params, values):
+            p.set(self.circuit, v)
+            touched.add(p.owner)
+            reassemble |= p.name in _INITIAL
+        for owner in touched - {"fluid"}:
+            c = self.circuit.component(owner)
+            faults = c.validate()
+            if faults:
+                raise HydrasimError(f"{owner}: {faults[0][1]} (with "
+                                    + ", ".join(f"{p.key} = {v:.6g}" for p, v in
+                                                zip(self.params, values)) + ")")
+        if reassemble:
+            self.model = assemble(self.circuit)
+            return
+        fl, P, poff = model.arrays[0], model.arrays[8], model.arrays[6]
+        if "fluid" in touched:
+            faults = self.circuit.fluid.faults()
+            if faults:
+                raise HydrasimError(f"fluid.{faults[0][0]}: {faults[0][1]}")
+            fl[:] = self.circuit.fluid.pack()
+            owners = set(model.kernel_owner)
+        else:
+            owners = touched
+        for r, owner in enumerate(model.kernel_owner):
+            if owner in owners:
+                packed = [float(x) for x in self.circuit.component(owner).pack(self.circuit.fluid)]
+                P[poff[r]:poff[r + 1]] = packed
+
+    def run(self, values=None) -> dict[str, np.ndarray]:
+        """Simulated channels {log column: array on the log's time base}."""
+        import hydrasim
+        if values is not None:
+            self._apply(values)
+        self.runs += 1
+        result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
+                                   solver=self.solver, rtol=self.rtol)
+        out = {}
+        for c in self.channels:
+            trace = result[c.trace]
+            y = c.sign * c.gain * np.interp(self.t, result.t, trace) + c.offset
+            if self.ref == "gauge" and result.unit(c.trace) == "Pa":
+                y = y - self.circuit.fluid.p_atm
+            out[c.column] = y
+        return out
+
+
+def parse_bounds(text: str, unit: str) -> tuple[float, float]:
+    """'0..2000 N' or '0 N..2 kN' -> (lo, hi) in SI."""
+    from hydrasim.units import to_si
+    if ".." not in text:
+        raise HydrasimError(f"bounds {text!r}: write LOW..HIGH, e.g. '0..2000 N'")
+    lo, hi = (s.strip() for s in text.split("..", 1))
+    tail = hi.split(maxsplit=1)[1] if len(hi.split(maxsplit=1)) == 2 else ""
+    if tail and len(lo.split()) == 1:
+        lo = f"{lo} {tail}"                       # '0..2000 N': the unit applies to both
+    try:
+        a, b = to_si(lo, unit), to_si(hi, unit)
+    except UnitError as exc:
+        raise HydrasimError(f"bounds {text!r}: {exc}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and a < b):
+        raise HydrasimError(f"bounds {text!r}: need finite LOW < HIGH")
+    return a, b

@@ -1,0 +1,73 @@
+"""Write a calibrated copy of a circuit file that keeps the user's text.
+
+Only the fitted values change: each is replaced where it stands in the file
+(its exact character span, found with the YAML composer), or inserted into
+its component's mapping (flow ``{...}`` or block style) when the file left
+it at its default. Comments, order, anchors and formatting stay as written.
+A comment block at the top records what was fitted, from which logs, with
+the 95 % intervals. The source file itself is never written.
+"""
+from __future__ import annotations
+
+import yaml
+
+from hydrasim.errors import HydrasimError
+
+
+def _fmt(value: float, unit: str) -> str:
+    v = f"{value:.6g}"
+    return v if unit in ("", "1", "-", "any") else f"{v} {unit}"
+
+
+def _find(mapping: yaml.MappingNode, key: str):
+    for k, v in mapping.value:
+        if isinstance(k, yaml.ScalarNode) and k.value == key:
+            return k, v
+    return None, None
+
+
+def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: str):
+    """(start, end, replacement) for one value."""
+    section = "fluid" if owner == "fluid" else "components"
+    _, sec = _find(root, section)
+    if sec is None and owner == "fluid":
+        end = len(text)
+        pre = "" if text.endswith("\n") else "\n"
+        return (end, end, f"{pre}fluid:\n  {name}: {new}\n")
+    if not isinstance(sec, yaml.MappingNode):
+        raise HydrasimError(f"cannot place {owner}.{name}: no '{section}' mapping in the file")
+    node = sec if owner == "fluid" else _find(sec, owner)[1]
+    if not isinstance(node, yaml.MappingNode):
+        raise HydrasimError(f"cannot place {owner}.{name}: component {owner!r} is not a "
+                            "mapping in the file")
+    _, val = _find(node, name)
+    if val is not None:
+        if not isinstance(val, yaml.ScalarNode):
+            raise HydrasimError(f"cannot replace {owner}.{name}: its value is not a scalar")
+        return (val.start_mark.index, val.end_mark.index, new)
+    if node.flow_style:
+        close = text.rindex("}", 0, node.end_mark.index)
+        return (close, close, f", {name}: {new}")
+    last_k, last_v = node.value[-1]
+    indent = " " * last_k.start_mark.column
+    eol = text.find("\n", last_v.end_mark.index)
+    eol = len(text) if eol < 0 else eol
+    return (eol, eol, f"\n{indent}{name}: {new}")
+
+
+def calibrated_text(text: str, values: list[tuple[str, float, str]], header: list[str]) -> str:
+    """``text`` with each (key 'owner.name', value [SI], unit) written in and
+    the ``header`` lines prepended as comments."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        raise HydrasimError(f"cannot edit the circuit file: {exc}") from None
+    if not isinstance(root, yaml.MappingNode):
+        raise HydrasimError("cannot edit the circuit file: the top level is not a mapping")
+    edits = []
+    for key, value, unit in values:
+        owner, _, name = key.rpartition(".")
+        edits.append(_edits_for(text, root, owner, name, _fmt(value, unit)))
+    for start, end, new in sorted(edits, key=lambda e: e[0], reverse=True):
+        text = text[:start] + new + text[end:]
+    return "".join(f"# {h}\n" for h in header) + text

@@ -1,0 +1,106 @@
+"""Calibration against synthetic measurements made with known parameter
+values (tests/calibration/synthetic.py): the fit recovers them within its
+own confidence intervals, the calibrated file keeps the user's text, and
+bad requests are explained."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import hydrasim
+from hydrasim import HydrasimError
+from hydrasim.calibration import Replay, calibrate, fit_params, parse_bounds
+from hydrasim.calibration.replay import ParamRef
+from hydrasim.calibration.yaml_edit import calibrated_text
+from hydrasim.fielddata import read_log
+from tests.calibration.synthetic import CIRCUIT, make_log
+
+TRUTH = {"cyl.coulomb_friction": 800.0, "cyl.viscous_friction": 6000.0, "cyl.leakage": 3e-12}
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("logs")
+    return [read_log(make_log(d / f"lift_{k}.csv", TRUTH, noise=0.01, seed=k)) for k in (1, 2)]
+
+
+def test_replay_updates_the_assembled_model_in_place(logs):
+    """A run with new values equals a fresh load + assembly with those values."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    refs = [ParamRef.parse(k, c) for k in TRUTH]
+    rp = Replay(c, logs[0], refs, rtol=1e-8)
+    rp.run([300.0, 2000.0, 1e-13])
+    got = rp.run(list(TRUTH.values()))
+    c2 = hydrasim.load_circuit(CIRCUIT)
+    for k, v in TRUTH.items():
+        c2.component("cyl").values[k.split(".")[1]] = v
+    fresh = Replay(c2, logs[0], [], rtol=1e-8).run()
+    for col in got:
+        assert np.max(np.abs(got[col] - fresh[col])) <= 1e-9 * np.ptp(fresh[col]), col
+
+
+def test_three_parameters_recovered_within_their_intervals(logs):
+    c = hydrasim.load_circuit(CIRCUIT)
+    params = fit_params(c, {"cyl.coulomb_friction": None, "cyl.viscous_friction": None,
+                            "cyl.leakage": (1e-14, 1e-10)})
+    cal = calibrate(c, logs, params, starts=3, workers=2)
+    for p, v, (a, b) in zip(params, cal.values, cal.ci95):
+        true = TRUTH[p.ref.key]
+        assert v == pytest.approx(true, rel=0.05), p.ref.key
+        assert a < true < b, (p.ref.key, a, true, b)
+        assert b - a < 0.3 * true                     # and the interval says something
+    assert cal.cost < 0.5 * cal.cost_start
+    # the fit reaches the noise floor: NRMSE about the 1 % noise on every channel
+    for m in cal.metrics_after:
+        assert 0.008 < m.nrmse < 0.013, (m.phase, m.channel, m.nrmse)
+    costs = [c for _, c in cal.starts]
+    assert max(costs) - min(costs) < 1e-3 * min(costs)      # every start found the same minimum
+    assert np.allclose(np.diag(cal.corr), 1.0)
+
+
+def test_calibrated_file_keeps_the_users_text(tmp_path):
+    text = CIRCUIT.read_text()
+    new = calibrated_text(text, [("cyl.coulomb_friction", 786.5, "N"),
+                                 ("cyl.static_friction", 900.0, "N"),
+                                 ("load.viscous_friction", 12.5, "N*s/m")], ["calibrated"])
+    old_lines, new_lines = text.splitlines(), new.splitlines()
+    assert new_lines[0] == "# calibrated"
+    changed = [ln for ln in new_lines[1:] if ln not in old_lines]
+    assert changed == ["    coulomb_friction: 786.5 N          # nominal",
+                       "    static_friction: 900 N",
+                       "  load: {type: mass, mass: 400 kg, gravity: -9.81, viscous_friction: 12.5 N*s/m}"]
+    assert all(ln in new_lines for ln in old_lines if "coulomb_friction" not in ln
+               and "load:" not in ln)                      # comments and order kept
+    c = hydrasim.loads_circuit(new, "new.yaml")
+    assert c.component("cyl")["coulomb_friction"] == 786.5
+    assert c.component("load")["viscous_friction"] == 12.5
+
+
+def test_bad_requests_are_explained():
+    c = hydrasim.load_circuit(CIRCUIT)
+    with pytest.raises(HydrasimError, match="did you mean 'coulomb_friction'"):
+        ParamRef.parse("cyl.colomb_friction", c)
+    with pytest.raises(HydrasimError, match="no component 'cly'"):
+        ParamRef.parse("cly.leakage", c)
+    with pytest.raises(HydrasimError, match="give bounds"):
+        fit_params(c, {"cyl.piston_mass": None})           # nominal 0: no default range
+    with pytest.raises(HydrasimError, match="LOW < HIGH"):
+        parse_bounds("10..1 N", "N")
+    assert parse_bounds("0..2 kN", "N") == (0.0, 2000.0)
+    assert parse_bounds("1 MPa..2 MPa", "Pa") == (1e6, 2e6)
+
+
+def test_calibrate_on_the_command_line(tmp_path, logs):
+    out = tmp_path / "lift.calibrated.yaml"
+    before = CIRCUIT.read_bytes()
+    p = subprocess.run([sys.executable, "-m", "hydrasim.cli", "calibrate", str(CIRCUIT),
+                        logs[0].path, "--fit", "cyl.coulomb_friction", "--starts", "1",
+                        "--workers", "1", "-o", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert "95 % interval" in p.stdout and "NRMSE after" in p.stdout
+    assert CIRCUIT.read_bytes() == before
+    c = hydrasim.load_circuit(out)
+    assert c.component("cyl")["coulomb_friction"] != 300.0
+    assert out.read_text().startswith("# calibrated by hydrasim")
