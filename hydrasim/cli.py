@@ -3,6 +3,7 @@
     hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
     hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
     hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
+    hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [-o report_dir]
     hydrasim energy CIRCUIT.yaml [--t-end 2]
     hydrasim validate CIRCUIT.yaml
     hydrasim types [TYPE]
@@ -150,8 +151,8 @@ def cmd_calibrate(args) -> int:
     declared = list(((circuit.calibration or {}).get("parameters") or {}))
     for item in args.fit or declared:
         key, _, bounds = item.partition("=")
-        ref = ParamRef.parse(key, circuit)
-        specs[ref.key] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+        ref = ParamRef.parse(key.split(",")[0], circuit)
+        specs[key.strip()] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
     if not specs:
         raise HydrasimError("nothing to fit: give --fit COMPONENT.PARAM[=LOW..HIGH] (repeatable) "
                             "or list parameters under calibration.parameters in the circuit")
@@ -162,8 +163,9 @@ def cmd_calibrate(args) -> int:
     with open(args.circuit, encoding="utf-8") as f:
         text = f.read()
     try:                                   # the file to be written must load: check it first
-        hydrasim.loads_circuit(calibrated_text(text, [(p.ref.key, p.nominal, p.unit)
-                                                      for p in params], []), out)
+        hydrasim.loads_circuit(calibrated_text(text, [(r.key, p.nominal, p.unit)
+                                                      for p in params for r in p.refs
+                                                      if not r.virtual], []), out)
     except HydrasimError as exc:
         raise HydrasimError(f"the calibrated circuit could not be loaded from {out}:\n{exc}\n"
                             "(a file the circuit names by a relative path is not found from "
@@ -180,7 +182,7 @@ def cmd_calibrate(args) -> int:
     if len(params) > 1:
         print("\ncorrelation:")
         for p, row in zip(params, cal.corr):
-            print(f"  {p.ref.key:32s} " + " ".join(f"{v:6.2f}" for v in row))
+            print(f"  {p.key[:32]:32s} " + " ".join(f"{v:6.2f}" for v in row))
     spread = [c for _, c in cal.starts]
     print(f"\ncost 0.5*sum(r^2): {cal.cost_start:.6g} at the start values -> {cal.cost:.6g}"
           f" (starts ended at {min(spread):.6g} .. {max(spread):.6g})")
@@ -198,13 +200,67 @@ def cmd_calibrate(args) -> int:
               f"{args.circuit} (sha256 {_sha(args.circuit)})",
               "logs: " + ", ".join(f"{p} (sha256 {_sha(p)})" for p in args.logs)]
     for p, v, (a, b) in zip(params, cal.values, cal.ci95):
-        header.append(f"  {p.ref.key}: {p.nominal:.6g} -> {v:.6g} {p.unit} "
+        header.append(f"  {p.key}: {p.nominal:.6g} -> {v:.6g} {p.unit} "
                       f"(95 % interval {a:.6g} .. {b:.6g})")
-    new = calibrated_text(text, [(p.ref.key, v, p.unit) for p, v in zip(params, cal.values)],
-                          header)
+    new = calibrated_text(text, [(r.key, v, p.unit) for p, v in zip(params, cal.values)
+                                 for r in p.refs if not r.virtual], header)
     hydrasim.loads_circuit(new, out)          # the written file must load
     atomic_write(out, new)
     print(f"\nwrote {out} (the fitted values in place; {args.circuit} is unchanged)")
+    return 0
+
+
+def cmd_diagnose(args) -> int:
+    import hydrasim
+    from hydrasim.calibration import fit_params, parse_bounds
+    from hydrasim.calibration.replay import ParamRef
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.diagnose import diagnose
+    from hydrasim.diagnose import report as drep
+    from hydrasim.fielddata import read_log
+    from hydrasim.report import _sha
+    from hydrasim.result import atomic_write, now_iso
+    circuit = hydrasim.load_circuit(args.circuit)
+    logs = [read_log(p) for p in args.logs]
+    holdout = [read_log(p) for p in args.holdout or []]
+    specs = {}
+    for item in args.fit or []:
+        key, _, bounds = item.partition("=")
+        ref = ParamRef.parse(key.split(",")[0], circuit)
+        specs[key.strip()] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+    baseline = fit_params(circuit, specs) if specs else []
+    folder = args.output or f"diagnose_{os.path.splitext(os.path.basename(args.circuit))[0]}"
+    stem, _ = os.path.splitext(args.circuit)
+    improved = f"{stem}.diagnosed.yaml"
+    inputs = [args.circuit] + list(args.logs) + list(args.holdout or [])
+    guard_outputs([improved, os.path.join(folder, "report.md")], inputs)
+    d = diagnose(circuit, logs, holdout, baseline=baseline,
+                 effects=args.effects.split(",") if args.effects else None,
+                 max_effects=args.max_effects, top_k=args.top_k, workers=args.workers)
+    print(drep.text(d))
+    os.makedirs(folder, exist_ok=True)
+    rtol = min(float(circuit.settings.rtol), 1e-7)
+    pngs = drep.plots(d, circuit, holdout or logs, folder, rtol)
+    atomic_write(os.path.join(folder, "report.md"), drep.markdown(d, args.circuit, logs, holdout,
+                                                                  pngs))
+    written = [(r.key, v, p.unit) for p, v in zip(d.params, d.values) for r in p.refs
+               if not r.virtual]
+    virtual = [f"{r.key} = {v:.6g} {p.unit}" for p, v in zip(d.params, d.values) for r in p.refs
+               if r.virtual]
+    header = [f"diagnosed by hydrasim {hydrasim.__version__} on {now_iso()} from {args.circuit} "
+              f"(sha256 {_sha(args.circuit)})",
+              "fit logs: " + ", ".join(args.logs) + "; holdout: " +
+              (", ".join(args.holdout) if args.holdout else "none"),
+              "effects added: " + (", ".join(d.accepted) or "none")]
+    if virtual:
+        header.append("not written (the circuit file has no place for them yet): "
+                      + "; ".join(virtual))
+    with open(args.circuit, encoding="utf-8") as f:
+        text = f.read()
+    new = calibrated_text(text, written, header)
+    hydrasim.loads_circuit(new, improved)
+    atomic_write(improved, new)
+    print(f"\nwrote {improved} and {folder}/ (report.md, residual plots) in {d.wall:.1f} s")
     return 0
 
 
@@ -313,6 +369,22 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("-o", "--output", help="calibrated circuit to write "
                    "(default: CIRCUIT.calibrated.yaml beside the circuit)")
     k.set_defaults(func=cmd_calibrate)
+    dg = sub.add_parser("diagnose", help="find the effects a circuit lacks from its residual "
+                        "against logs, fit them, keep what improves held-out logs")
+    dg.add_argument("circuit", help="circuit YAML with a 'channels:' map")
+    dg.add_argument("logs", nargs="+", help="field log CSV(s) to fit on")
+    dg.add_argument("--holdout", action="append", metavar="LOG",
+                    help="a log not fitted on, that scores the candidates (repeatable)")
+    dg.add_argument("--fit", action="append", metavar="COMP.PARAM[=LOW..HIGH]",
+                    help="baseline parameters calibrated first and refitted with every "
+                    "candidate (repeatable)")
+    dg.add_argument("--effects", help="comma-separated effect names to consider (default: "
+                    "the whole library, see docs/diagnose.md)")
+    dg.add_argument("--max-effects", type=int, default=3)
+    dg.add_argument("--top-k", type=int, default=3, help="candidates fitted per round")
+    dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
+    dg.set_defaults(func=cmd_diagnose)
     g = sub.add_parser("energy", help="run a circuit and print where its energy went, per "
                        "component [J]")
     g.add_argument("circuit", help="circuit YAML file")

@@ -41,12 +41,23 @@ from hydrasim.fielddata import Log
 
 @dataclass
 class FitParam:
-    """A parameter to fit: reference, bounds [SI] and nominal (start) value."""
+    """A parameter to fit: reference, bounds [SI] and nominal (start) value.
+    ``tied``: further parameters that take the same value (e.g. the two boom
+    cylinders' friction)."""
     ref: ParamRef
     lo: float
     hi: float
     nominal: float
     unit: str
+    tied: tuple = ()
+
+    @property
+    def refs(self) -> list[ParamRef]:
+        return [self.ref, *self.tied]
+
+    @property
+    def key(self) -> str:
+        return ",".join(r.key for r in self.refs)
 
     @property
     def log_scale(self) -> bool:
@@ -76,8 +87,13 @@ def fit_params(circuit: Circuit, specs: dict[str, tuple[float, float] | None]) -
         isinstance(circuit.calibration, dict) else {}
     out = []
     for key, bounds in specs.items():
-        ref = ParamRef.parse(key, circuit)
+        refs = [ParamRef.parse(k, circuit) for k in str(key).split(",")]
+        ref = refs[0]
         unit = ref.unit(circuit)
+        other = [r for r in refs[1:] if r.unit(circuit) != unit]
+        if other:
+            raise HydrasimError(f"tied parameters {key}: {other[0].key} is in "
+                                f"{other[0].unit(circuit)}, {ref.key} in {unit}")
         nominal = ref.get(circuit)
         if bounds is None and key in declared:
             bounds = _declared_bounds(key, declared[key], unit)
@@ -91,7 +107,7 @@ def fit_params(circuit: Circuit, specs: dict[str, tuple[float, float] | None]) -
         lo, hi = bounds
         if not math.isfinite(nominal) or not lo <= nominal <= hi:
             nominal = math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
-        out.append(FitParam(ref, float(lo), float(hi), float(nominal), unit))
+        out.append(FitParam(ref, float(lo), float(hi), float(nominal), unit, tuple(refs[1:])))
     return out
 
 
@@ -123,6 +139,8 @@ class Calibration:
     metrics_after: list = field(default_factory=list)
     holdout_before: list = field(default_factory=list)     # logs not used for the fit
     holdout_after: list = field(default_factory=list)
+    holdout_cost_before: float = math.nan                   # 0.5 sum r^2 on the holdout logs
+    holdout_cost_after: float = math.nan
     n_samples: int = 0
     n_effective: float = 0.0
     wall: float = 0.0
@@ -131,7 +149,7 @@ class Calibration:
     def table(self) -> str:
         rows = [f"{'parameter':32s} {'start':>12s} {'fitted':>12s} {'95 % interval':>27s}  unit"]
         for p, v, (a, b) in zip(self.params, self.values, self.ci95):
-            rows.append(f"{p.ref.key:32s} {p.nominal:12.5g} {v:12.5g} "
+            rows.append(f"{p.key:32s} {p.nominal:12.5g} {v:12.5g} "
                         f"[{a:11.5g}, {b:11.5g}]  {p.unit}")
         return "\n".join(rows)
 
@@ -140,15 +158,25 @@ class Calibration:
 _STATE: dict = {}
 
 
-def _init(circuit, logs, refs, channels, solver, rtol):
+def _init(circuit, logs, groups, channels, solver, rtol):
+    """``groups``: per fitted parameter, the list of ParamRefs it sets."""
+    refs = [r for g in groups for r in g]
+    _STATE["widths"] = [len(g) for g in groups]
     _STATE["replays"] = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
 
 
-def _residual(x) -> np.ndarray:
+def _flat(x) -> list[float]:
+    return [xi for xi, k in zip(x, _STATE["widths"]) for _ in range(k)]
+
+
+def _residual(x, window: float = 0.0) -> np.ndarray:
+    """Normalised residual at x; with ``window`` [s] > 0 each channel's
+    residual is averaged over that window first (the coarse stage)."""
     parts = []
+    xf = _flat(x)
     for rp in _STATE["replays"]:
         try:
-            sim = rp.run(x)
+            sim = rp.run(xf)
         except HydrasimError as exc:     # a parameter set the solver cannot run: a large cost
             _STATE["last_error"] = str(exc)
             return None
@@ -157,16 +185,20 @@ def _residual(x) -> np.ndarray:
             ok = np.isfinite(meas)
             span = np.ptp(meas[ok]) or 1.0
             r = np.where(ok, (y - meas) / span, 0.0)
+            if window > 0:
+                n = max(int(round(window / rp.log.dt)), 1)
+                r = np.convolve(r, np.full(n, 1.0 / n), mode="same")
             parts.append(r)
     return np.concatenate(parts)
 
 
 def _residual_u(args):
-    params, u = args
-    return _residual([p.from_u(ui) for p, ui in zip(params, u)])
+    params, u, window = args
+    return _residual([p.from_u(ui) for p, ui in zip(params, u)], window)
 
 
-def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None):
+def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
+           window: float = 0.0):
     """One bounded least-squares run from u0; the Jacobian's columns (forward
     differences, step 1e-3 in scaled coordinates) run in the pool if given."""
     lo = np.array([p.u_bounds()[0] for p in params])
@@ -184,7 +216,7 @@ def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None):
         return r
 
     def fun(u):
-        r = checked(_residual_u((params, u)))
+        r = checked(_residual_u((params, u, window)))
         state["u"], state["r"] = np.array(u), r
         return r
 
@@ -199,7 +231,7 @@ def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None):
             d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
             uj[j] += d
             steps.append((uj, d))
-        jobs = [(params, uj) for uj, _ in steps]
+        jobs = [(params, uj, window) for uj, _ in steps]
         cols = list(pool.map(_residual_u, jobs)) if pool is not None else \
             [_residual_u(j) for j in jobs]
         return np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
@@ -212,15 +244,21 @@ def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None):
 def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               channels: list[str] | None = None, starts: int = 1, workers: int | None = None,
               max_nfev: int = 60, solver: str | None = None, seed: int = 0,
-              rtol: float | None = None, holdout: list[Log] | None = None) -> Calibration:
+              rtol: float | None = None, holdout: list[Log] | None = None,
+              coarse: float = 0.0) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
     to at most 1e-7): the solver's error is noise on the cost, and the
     finite-difference Jacobian divides it by the step. ``holdout``: logs
-    not fitted on, whose metrics are reported before and after."""
+    not fitted on, whose metrics are reported before and after.
+    ``coarse`` [s] > 0: each start is first fitted on residuals averaged over
+    that window, then refined on the full ones. Ringing makes the full cost
+    multimodal in every parameter that moves its frequency or phase (a
+    stiffness, an air content, a delay: a narrow basin at the truth between
+    ridges); averaged over a few ringing periods it is smooth."""
     t0 = time.perf_counter()
-    refs = [p.ref for p in params]
+    refs = [p.refs for p in params]
     if rtol is None:
         rtol = min(float(circuit.settings.rtol), 1e-7)
     _init(circuit, logs, refs, channels, solver, rtol)
@@ -240,9 +278,9 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     if workers > 1:
         with ProcessPoolExecutor(workers, initializer=_init,
                                  initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
-            outs = [_solve(params, u, max_nfev, ex) for u in u_starts]
+            outs = [_two_stage(params, u, max_nfev, ex, coarse) for u in u_starts]
     else:
-        outs = [_solve(params, u, max_nfev) for u in u_starts]
+        outs = [_two_stage(params, u, max_nfev, None, coarse) for u in u_starts]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
@@ -266,12 +304,22 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     starts_out = [(np.array([p.from_u(ui) for p, ui in zip(params, o[0])]), o[1]) for o in outs]
     runs = sum(rp.runs for rp in _STATE["replays"])
     hold_before, hold_after = [], []
+    hc_before = hc_after = math.nan
     if holdout:
         _init(circuit, holdout, refs, channels, solver, rtol)
         hold_before, hold_after = _metrics(nominal), _metrics(x)
+        rb, ra = _residual(nominal), _residual(x)
+        hc_before = math.inf if rb is None else float(0.5 * np.sum(rb ** 2))
+        hc_after = math.inf if ra is None else float(0.5 * np.sum(ra ** 2))
     return Calibration(params, x, std, ci, corr, float(0.5 * np.sum(r0 ** 2)), cost, starts_out,
-                       before, after, hold_before, hold_after, m, m_eff,
+                       before, after, hold_before, hold_after, hc_before, hc_after, m, m_eff,
                        time.perf_counter() - t0, runs)
+
+
+def _two_stage(params, u, max_nfev, pool, coarse):
+    if coarse > 0:
+        u = _solve(params, u, max_nfev, pool, coarse)[0]
+    return _solve(params, u, max_nfev, pool)
 
 
 def _lag1(r: np.ndarray) -> float:
@@ -282,8 +330,9 @@ def _lag1(r: np.ndarray) -> float:
 
 def _metrics(x) -> list:
     rows = []
+    xf = _flat(x)
     for rp in _STATE["replays"]:
-        sim = rp.run(x)
+        sim = rp.run(xf)
         for c in rp.channels:
             m = metrics(rp.t, sim[c.column], rp.measured[c.column], c.column, "")
             m.phase = rp.log.name

@@ -18,14 +18,22 @@ import numpy as np
 from hydrasim.assembly import assemble
 from hydrasim.circuit import Circuit
 from hydrasim.compare import Channel, apply_drive, apply_initial, channel_map
+from hydrasim.components.sources import Table
 from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
 from hydrasim.fielddata import Log
 from hydrasim.units import UnitError
 
 
+#: parameters of the replay itself rather than of a component
+DRIVE_PARAMS = {"delay": "s"}                             # drive:COLUMN.delay
+CHANNEL_PARAMS = {"lag": "s", "offset": "any", "gain": "1"}   # channel:COLUMN.lag|offset|gain
+
+
 @dataclass(frozen=True)
 class ParamRef:
-    """``component.parameter`` or ``fluid.setting``."""
+    """``component.parameter``, ``fluid.setting``, ``drive:COLUMN.delay``
+    (transport delay of a driven command [s]) or ``channel:COLUMN.lag|offset|gain``
+    (first-order sensor lag [s], offset [channel unit], gain of a compared channel)."""
     owner: str
     name: str
 
@@ -39,6 +47,18 @@ class ParamRef:
         if not owner:
             raise HydrasimError(f"parameter {text!r}: write component.parameter, e.g. "
                                 "cyl.coulomb_friction (or fluid.bulk_modulus)")
+        if owner.startswith(("drive:", "channel:")):
+            kind, _, col = owner.partition(":")
+            table = DRIVE_PARAMS if kind == "drive" else CHANNEL_PARAMS
+            if name not in table:
+                raise HydrasimError(f"parameter {text!r}: a {kind} has {', '.join(table)}"
+                                    + _hint(name, table))
+            ch = circuit.channels.get("drive" if kind == "drive" else "compare") or {}
+            if col not in ch:
+                raise HydrasimError(f"parameter {text!r}: {col!r} is not in channels."
+                                    f"{'drive' if kind == 'drive' else 'compare'}"
+                                    + _hint(col, list(ch)))
+            return ParamRef(owner, name)
         if owner == "fluid":
             if name not in circuit.fluid.UNITS:
                 raise HydrasimError(f"parameter {text!r}: the fluid has no setting {name!r}"
@@ -56,12 +76,22 @@ class ParamRef:
             raise HydrasimError(f"parameter {text!r} is not a number that can be fitted")
         return ParamRef(owner, name)
 
+    @property
+    def virtual(self) -> bool:
+        return self.owner.startswith(("drive:", "channel:"))
+
     def unit(self, circuit: Circuit) -> str:
+        if self.owner.startswith("drive:"):
+            return DRIVE_PARAMS[self.name]
+        if self.owner.startswith("channel:"):
+            return CHANNEL_PARAMS[self.name]
         if self.owner == "fluid":
             return circuit.fluid.UNITS[self.name]
         return circuit.component(self.owner).param(self.name).unit
 
     def get(self, circuit: Circuit) -> float:
+        if self.virtual:
+            return {"delay": 0.0, "lag": 0.0, "offset": 0.0, "gain": 1.0}[self.name]
         if self.owner == "fluid":
             return float(getattr(circuit.fluid, self.name))
         return float(circuit.component(self.owner)[self.name])
@@ -114,6 +144,9 @@ class Replay:
         self.t = log.t - log.t[0]
         self.measured = {c.column: log.column(c.column) for c in chans}
         self.nominal = np.array([p.get(self.circuit) for p in self.params])
+        self.drive = drive
+        self.delay = {col: 0.0 for col in drive}
+        self.sensor = {c.column: {"lag": 0.0, "offset": 0.0, "gain": 1.0} for c in chans}
         self.model = assemble(self.circuit)
         self.runs = 0
 
@@ -122,10 +155,27 @@ class Replay:
         model = self.model
         reassemble = False
         touched = set()
+        delayed = set()
         for p, v in zip(self.params, values):
+            if p.owner.startswith("drive:"):
+                col = p.owner[6:]
+                if v != self.delay[col]:
+                    self.delay[col] = float(v)
+                    delayed.add(col)
+                continue
+            if p.owner.startswith("channel:"):
+                self.sensor[p.owner[8:]][p.name] = float(v)
+                continue
             p.set(self.circuit, v)
             touched.add(p.owner)
             reassemble |= p.name in _INITIAL
+        for col in delayed:        # the driven source plays the log column late by the delay
+            comp = self.drive[col]
+            y = self.log.column(col)
+            ok = ~np.isnan(y)
+            self.circuit.graph.nodes[comp]["component"] = Table.from_arrays(
+                comp, self.t[ok] + self.delay[col], y[ok])
+            touched.add(comp)
         for owner in touched - {"fluid"}:
             c = self.circuit.component(owner)
             faults = c.validate()
@@ -158,14 +208,31 @@ class Replay:
         self.runs += 1
         result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
                                    solver=self.solver, rtol=self.rtol)
+        self.last_result = result
         out = {}
         for c in self.channels:
             trace = result[c.trace]
             y = c.sign * c.gain * np.interp(self.t, result.t, trace) + c.offset
             if self.ref == "gauge" and result.unit(c.trace) == "Pa":
                 y = y - self.circuit.fluid.p_atm
-            out[c.column] = y
+            sn = self.sensor[c.column]
+            if sn["lag"] > 0:
+                y = first_order_lag(self.t, y, sn["lag"])
+            out[c.column] = sn["gain"] * y + sn["offset"]
         return out
+
+
+def first_order_lag(t, y, tau):
+    """A sensor with time constant tau [s] reading y(t): exact for y linear
+    between samples (the response to each ramp segment)."""
+    out = np.empty_like(y)
+    out[0] = y[0]
+    dt = np.diff(t)
+    a = np.exp(-dt / tau)
+    b = 1.0 - (tau / dt) * (1.0 - a)          # weight of the segment's end value
+    for k in range(1, len(y)):
+        out[k] = a[k - 1] * out[k - 1] + (1 - a[k - 1] - b[k - 1]) * y[k - 1] + b[k - 1] * y[k]
+    return out
 
 
 def parse_bounds(text: str, unit: str) -> tuple[float, float]:

@@ -1,0 +1,158 @@
+"""The effect library: physical effects a baseline model commonly lacks.
+
+Each effect names the parameters that switch it on in a circuit, where it can
+act (every cylinder, every pump, the fluid, every driven command, every
+compared channel, ...), its value when off, a probe value (a small but
+clearly present amount, used to measure how the effect would change the
+traces) and the bounds of its fit. Most are options of the component
+library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
+
+| effect | acts on | parameters |
+|---|---|---|
+| coulomb_friction | each cylinder | ``coulomb_friction`` [N] (Stribeck peak = Coulomb) |
+| viscous_friction | each cylinder | ``viscous_friction`` [N s/m] |
+| internal_leakage | each cylinder | ``leakage`` [m^3/(s Pa)] across the piston |
+| pump_leakage | each fixed pump | ``leakage`` [m^3/(s Pa)] (volumetric efficiency) |
+| entrained_air | the fluid | ``air_fraction`` [1] (pressure-dependent bulk modulus) |
+| bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
+| hose_compliance | all hoses (one value) | ``wall_bulk_modulus`` [Pa] |
+| valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
+| spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
+| relief_setting | each relief valve | ``cracking_pressure`` [Pa] |
+| back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure) |
+| command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
+| sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
+| sensor_offset | each compared channel | ``channel:COLUMN.offset`` |
+| sensor_gain | each compared channel | ``channel:COLUMN.gain`` [1] |
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hydrasim.calibration.fit import FitParam
+from hydrasim.calibration.replay import ParamRef
+from hydrasim.circuit import Circuit
+
+
+@dataclass
+class Candidate:
+    """One effect at one place: the parameters to add and fit."""
+    effect: str
+    target: str
+    params: list[FitParam]
+    off: list[float]            # the value of each parameter with the effect absent
+    probe: list[float]          # a clearly present amount, for the sensitivity probe
+    physics: str
+
+    @property
+    def name(self) -> str:
+        return f"{self.effect}({self.target})"
+
+
+def _fp(circuit, keys, lo, hi, start):
+    refs = [ParamRef.parse(k, circuit) for k in keys]
+    return FitParam(refs[0], lo, hi, start, refs[0].unit(circuit), tuple(refs[1:]))
+
+
+def _cyl_force(c) -> float:
+    """A cylinder's force scale [N]: 10 MPa on its cap area."""
+    return 1e7 * c.areas()[0]
+
+
+def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Candidate]:
+    """Every effect the circuit could be missing, at every place it could act,
+    skipping effects the circuit already declares (a non-default value)."""
+    out: list[Candidate] = []
+    comps = circuit.components
+    for name, c in comps.items():
+        t = c.type_name
+        if t == "cylinder":
+            f = _cyl_force(c)
+            if not c["coulomb_friction"] > 0:
+                out.append(Candidate("coulomb_friction", name, [_fp(
+                    circuit, [f"{name}.coulomb_friction"], 1e-4 * f, 0.3 * f, 0.01 * f)],
+                    [0.0], [0.01 * f], "seal friction: a force step with the sign of the "
+                    "velocity; pressure jumps at every reversal, stick at low speed"))
+            if not c["viscous_friction"] > 0:
+                b = f / 0.5                                   # N per (m/s): f at 0.5 m/s
+                out.append(Candidate("viscous_friction", name, [_fp(
+                    circuit, [f"{name}.viscous_friction"], 1e-4 * b, 0.5 * b, 0.01 * b)],
+                    [0.0], [0.01 * b], "viscous friction: a force proportional to velocity; "
+                    "damps the oil-column ringing"))
+            if not c["leakage"] > 0:
+                k = 1e-11 * (c.areas()[0] / 5e-3)             # scaled by size
+                out.append(Candidate("internal_leakage", name, [_fp(
+                    circuit, [f"{name}.leakage"], 1e-4 * k, 100 * k, k)], [0.0], [k],
+                    "leakage across the piston: flow proportional to the chamber pressure "
+                    "difference; drift under load, chamber pressures pulled together"))
+        elif t == "fixed_pump" and not c["leakage"] > 0:
+            q = c["displacement"] * (c["speed"] if math.isfinite(c["speed"]) else 157.0)
+            k = 0.05 * q / 2e7                                # 5 % of flow at 20 MPa
+            out.append(Candidate("pump_leakage", name, [_fp(
+                circuit, [f"{name}.leakage"], 1e-3 * k, 20 * k, k)], [0.0], [k],
+                "pump volumetric loss: delivered flow falls with pressure; slower "
+                "actuators under load"))
+        elif t == "servo_valve":
+            stroke = c["spool_stroke"]
+            keys = [f"{name}.overlap_{e}" for e in ("PA", "PB", "AT", "BT")]
+            if not any(c[k.split(".")[1]] > 0 for k in keys):
+                out.append(Candidate("valve_dead_band", name, [_fp(
+                    circuit, keys, 0.0, 0.5 * stroke, 0.05 * stroke)], [0.0], [0.05 * stroke],
+                    "spool overlap: no flow for small commands; the actuator starts late "
+                    "and stops early"))
+            f = c["natural_frequency"]
+            out.append(Candidate("spool_lag", name, [_fp(
+                circuit, [f"{name}.natural_frequency"], 0.02 * f, f, 0.5 * f)], [f], [0.5 * f],
+                "slower spool: flow follows the command late and rounded"))
+        elif t == "open_centre_valve":
+            tau = c["time_constant"]
+            out.append(Candidate("spool_lag", name, [_fp(
+                circuit, [f"{name}.time_constant"], max(tau, 1e-3), max(20 * tau, 0.5),
+                2 * max(tau, 1e-3))], [tau], [2 * max(tau, 1e-3)],
+                "slower spool: flow follows the command late and rounded"))
+        elif t == "relief_valve":
+            p = c["cracking_pressure"]
+            out.append(Candidate("relief_setting", name, [_fp(
+                circuit, [f"{name}.cracking_pressure"], 0.7 * p, 1.3 * p, 0.95 * p)], [p],
+                [0.95 * p], "relief cracks elsewhere than its setting: the pressure "
+                "plateau while it blows is offset"))
+        elif t == "tank":
+            p0 = c["pressure"]
+            out.append(Candidate("back_pressure", name, [_fp(
+                circuit, [f"{name}.pressure"], p0, p0 + 2e6, p0 + 3e5)], [p0], [p0 + 3e5],
+                "return-line back pressure: the low-pressure side sits above atmosphere"))
+    hoses = [n for n, c in comps.items() if c.type_name == "hose"]
+    if hoses:
+        out.append(Candidate("hose_compliance", "hoses", [_fp(
+            circuit, [f"{h}.wall_bulk_modulus" for h in hoses], 5e7, 1e10, 3e8)],
+            [comps[hoses[0]]["wall_bulk_modulus"]], [3e8],
+            "softer hoses: a lower oil-column frequency and slower pressure rise"))
+    fl = circuit.fluid
+    if not fl.air_fraction > 0:
+        out.append(Candidate("entrained_air", "fluid", [_fp(
+            circuit, ["fluid.air_fraction"], 1e-4, 0.1, 0.005)], [0.0], [0.005],
+            "air in the oil: soft at low pressure, stiff at high; slow pressure rise "
+            "from low pressure, ringing lower and pressure-dependent"))
+    out.append(Candidate("bulk_modulus", "fluid", [_fp(
+        circuit, ["fluid.bulk_modulus"], 0.2 * fl.bulk_modulus, 1.5 * fl.bulk_modulus,
+        0.7 * fl.bulk_modulus)], [fl.bulk_modulus], [0.7 * fl.bulk_modulus],
+        "stiffness of oil and lines: sets the oil-column frequency and pressure rise rate"))
+    ch = circuit.channels or {}
+    for col in (ch.get("drive") or {}):
+        out.append(Candidate("command_delay", col, [_fp(
+            circuit, [f"drive:{col}.delay"], 0.0, 0.5, 0.02)], [0.0], [0.02],
+            "transport delay between the logged command and the valve: everything "
+            "happens late by the same time"))
+    compare = [str(k) for k in (ch.get("compare") or {})]
+    for col in (channels or compare):
+        out.append(Candidate("sensor_lag", col, [_fp(
+            circuit, [f"channel:{col}.lag"], 0.0, 0.5, 0.02)], [0.0], [0.02],
+            "slow sensor or filter: the measurement is a smoothed, late copy"))
+        out.append(Candidate("sensor_offset", col, [_fp(
+            circuit, [f"channel:{col}.offset"], -1e30, 1e30, 0.0)], [0.0], [None],
+            "sensor offset: a constant difference"))
+        out.append(Candidate("sensor_gain", col, [_fp(
+            circuit, [f"channel:{col}.gain"], 0.5, 2.0, 1.0)], [1.0], [1.05],
+            "sensor gain: a difference proportional to the reading"))
+    return out

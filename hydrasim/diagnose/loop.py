@@ -1,0 +1,276 @@
+"""``diagnose``: trace the residual to a missing effect, add it, refit, and
+report the error before and after on logs not used for fitting.
+
+One round:
+
+1. the current model (baseline + effects accepted so far, at their fitted
+   values) is replayed on the fit logs; its normalised residual ``e`` (as in
+   calibration: per channel, divided by the measured range) and its
+   signature (what it correlates with, :mod:`hydrasim.diagnose.signature`)
+   are recorded;
+2. **evidence**: every candidate of the effect library is probed: one replay
+   with a small, clearly present amount of the effect gives the change
+   ``d`` it makes to the traces; its evidence is the share of the residual
+   that change can remove to first order, ``max(0, -d.e)^2 / (|d|^2 |e|^2)``
+   (the score test of adding the parameter: a change along the residual
+   scores 1, an unrelated one 0). Probes run in parallel processes; timing
+   effects (command delay, sensor lag), whose cost is multimodal (a delay of
+   one ringing period fits the ringing again), are probed on a coarse grid
+   and a fine one (2.5 ms) around the lags the residual signatures show
+   (cross-correlation of simulated and measured rates); the best point is
+   the probe and the fit's start (the global stage);
+3. the best-ranked candidates are each **fitted** (their parameters plus the
+   baseline's and the accepted effects', jointly) on the fit logs and
+   **scored on the holdout logs** (each fit first on residuals averaged
+   over 0.2 s, then on the full ones: ringing makes the full cost
+   multimodal in stiffness- and timing-like parameters) (or, without holdout logs, by AIC on the
+   fit logs with the effective number of residuals);
+4. the winner is added if it lowers the holdout cost by at least ``min_gain``
+   (default 10 %) and its fitted value differs significantly from "off"
+   (the 95 % interval excludes it); otherwise the loop stops.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from hydrasim.calibration import fit as _fit
+from hydrasim.calibration.fit import FitParam, calibrate
+from hydrasim.circuit import Circuit
+from hydrasim.diagnose.effects import Candidate, candidates
+from hydrasim.diagnose.signature import signature, strongest
+from hydrasim.fielddata import Log
+
+
+@dataclass
+class Round:
+    """What one round found."""
+    residual_cost: float
+    evidence: list[tuple[str, float]]                 # (candidate, score), best first
+    fitted: list[dict]                                # per candidate tried: name, values, ci, costs
+    accepted: str | None
+    signatures: dict[str, list[tuple[str, float]]]    # channel -> strongest correlations
+    lags: dict[str, float]
+
+
+@dataclass
+class Diagnosis:
+    """Outcome of :func:`diagnose`."""
+    params: list[FitParam]                 # baseline + accepted effects
+    values: np.ndarray
+    ci95: np.ndarray
+    effects: list[Candidate]
+    rounds: list[Round]
+    before_fit: list = field(default_factory=list)
+    after_fit: list = field(default_factory=list)
+    before_holdout: list = field(default_factory=list)
+    after_holdout: list = field(default_factory=list)
+    wall: float = 0.0
+    start_params: list = field(default_factory=list)    # the (calibrated) baseline
+    start_values: np.ndarray = None
+
+    @property
+    def accepted(self) -> list[str]:
+        return [c.name for c in self.effects]
+
+
+#: effects probed on a grid from 0 to this value (their cost is multimodal)
+SCANNED = {"command_delay": 0.3, "sensor_lag": 0.2}
+
+
+def _residual_job(args):
+    circuit, logs, groups, values, channels, rtol, *window = args
+    _fit._init(circuit, logs, groups, channels, None, rtol)
+    if window and window[0] > 0:       # (full, averaged over the window)
+        r = _fit._residual(values)
+        return None if r is None else (r, _fit._residual(values, window[0]))
+    return _fit._residual(values)
+
+
+def _score(d, e) -> float:
+    """Share of |e|^2 that a step along d removes to first order."""
+    dd, ee = float(np.dot(d, d)), float(np.dot(e, e))
+    return max(0.0, -float(np.dot(d, e))) ** 2 / (dd * ee) if dd > 0 and ee > 0 else 0.0
+
+
+def _with_nominal(p: FitParam, v: float) -> FitParam:
+    return replace(p, nominal=float(min(max(v, p.lo), p.hi)))
+
+
+def _cost(r) -> float:
+    return math.inf if r is None else float(0.5 * np.sum(r ** 2))
+
+
+def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = None,
+             baseline: list[FitParam] | None = None, channels: list[str] | None = None,
+             max_effects: int = 3, top_k: int = 3, min_gain: float = 0.10,
+             min_evidence: float = 0.02, workers: int | None = None,
+             rtol: float | None = None, effects: list[str] | None = None,
+             coarse: float = 0.2) -> Diagnosis:
+    """Find, fit and add the effects the circuit lacks (see module docstring).
+
+    ``baseline``: parameters calibrated first and refitted with every
+    candidate; ``effects``: restrict the library to these effect names;
+    ``coarse``: window [s] of the coarse fitting stage (see
+    :func:`~hydrasim.calibration.calibrate`)."""
+    t0 = time.perf_counter()
+    holdout = holdout or []
+    rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
+    workers = workers or os.cpu_count() or 1
+    params = list(baseline or [])
+    values = np.array([p.nominal for p in params], float)
+    ci = np.zeros((len(params), 2))
+    if params:
+        cal = calibrate(circuit, fit_logs, params, channels=channels, workers=workers, rtol=rtol)
+        values, ci = cal.values, cal.ci95
+        params = [_with_nominal(p, v) for p, v in zip(params, values)]
+    start_params, start_values = list(params), np.array(values)
+    groups = lambda ps: [p.refs for p in ps]          # noqa: E731
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    run = (lambda jobs: list(pool.map(_residual_job, jobs))) if pool else \
+        (lambda jobs: [_residual_job(j) for j in jobs])
+    try:
+        first = run([(circuit, fit_logs, groups(params), values, channels, rtol, coarse)] +
+                    ([(circuit, holdout, groups(params), values, channels, rtol)]
+                     if holdout else []))
+        e, e_smooth = first[0] if first[0] is not None else (None, None)
+        cost_fit = _cost(e)
+        cost_hold = _cost(first[1]) if holdout else math.nan
+        before_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
+        before_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
+        accepted: list[Candidate] = []
+        rejected: set[str] = set()
+        rounds: list[Round] = []
+        lib = [c for c in candidates(circuit, channels)
+               if effects is None or c.effect in effects]
+        _fill_offsets(lib, fit_logs)
+        while len(accepted) < max_effects:
+            sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
+            pool_c = [c for c in lib if c.name not in rejected and
+                      c.name not in {a.name for a in accepted}]
+            # timing effects make the cost multimodal (a delay of one ringing period fits
+            # the ringing again): they are probed on a grid, and the best point is the probe
+            jobs, owner = [], []
+            centres = sorted({round(v, 4) for v in lags.values() if v > 0})
+            for i, c in enumerate(pool_c):
+                if c.effect in SCANNED:
+                    # a coarse grid, and a fine one around the lags the signatures show
+                    near = centres if c.effect == "command_delay" else \
+                        [v for v in [lags.get(c.target, 0.0)] if v > 0]
+                    vals = set(np.round(np.linspace(0.0, SCANNED[c.effect], 21)[1:], 6))
+                    for m in near:
+                        vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
+                    grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
+                else:
+                    grid = [c.probe]
+                for g in grid:
+                    jobs.append((circuit, fit_logs, groups(params + c.params),
+                                 np.concatenate([values, g]), channels, rtol, coarse))
+                    owner.append((i, g))
+            outs = run(jobs)
+            probes = [None] * len(pool_c)
+            for (i, g), r in zip(owner, outs):
+                if r is not None and (probes[i] is None or _cost(r[0]) < _cost(probes[i][0])):
+                    probes[i] = r
+                    pool_c[i].probe = list(g)
+            evidence = []
+            for c, r in zip(pool_c, probes):
+                if r is None or e is None:
+                    evidence.append((c, 0.0))
+                    continue
+                # the better of the full residual and the one averaged over the coarse
+                # window (a stiffness or air probe shifts the ringing's phase: its full
+                # change is not along the residual even when its slow change is)
+                s = max(_score(r[0] - e, e), _score(r[1] - e_smooth, e_smooth))
+                evidence.append((c, s))
+            evidence.sort(key=lambda ce: -ce[1])
+            tried = []
+            best = None
+            for c, score in evidence[:top_k]:
+                if score < min_evidence:
+                    break
+                ps = params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)]
+                cal = calibrate(circuit, fit_logs, ps, channels=channels, workers=workers,
+                                rtol=rtol, holdout=holdout, coarse=coarse)
+                k = len(c.params)
+                new_vals = cal.values[-k:]
+                new_ci = cal.ci95[-k:]
+                significant = all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
+                if holdout:
+                    gain = 1.0 - cal.holdout_cost_after / cost_hold
+                else:
+                    m = cal.n_effective
+                    aic_old = m * math.log(2 * cost_fit / cal.n_samples)
+                    aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
+                    gain = 1.0 - math.exp((aic_new - aic_old) / m)
+                entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
+                         "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
+                         "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
+                         "gain": gain, "significant": significant, "cal": cal}
+                tried.append(entry)
+                if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
+                    best = (c, entry)
+            for t_ in tried:
+                if best is None or t_["name"] != best[0].name:
+                    rejected.add(t_["name"])
+            rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
+                {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
+                best[0].name if best else None, sigs, lags))
+            if best is None:
+                break
+            c, entry = best
+            cal = entry["cal"]
+            accepted.append(c)
+            params = [_with_nominal(p, v) for p, v in
+                      zip(params + c.params, cal.values)]
+            values, ci = cal.values, cal.ci95
+            cost_fit = cal.cost
+            cost_hold = cal.holdout_cost_after if holdout else math.nan
+            e, e_smooth = run([(circuit, fit_logs, groups(params), values, channels, rtol,
+                                coarse)])[0]
+        after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
+        after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
+    finally:
+        if pool:
+            pool.shutdown()
+    return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
+                     after_hold, time.perf_counter() - t0, start_params, start_values)
+
+
+def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:
+    """Sensor-offset candidates get bounds and probe from the channel's range."""
+    for c in lib:
+        if c.effect == "sensor_offset":
+            span = max(float(np.nanmax(lg.column(c.target)) - np.nanmin(lg.column(c.target)))
+                       for lg in logs if c.target in lg) or 1.0
+            c.params[0] = replace(c.params[0], lo=-0.5 * span, hi=0.5 * span, nominal=0.0)
+            c.probe = [0.02 * span]
+
+
+def _metrics_of(circuit, logs, params, values, channels, rtol):
+    if not logs:
+        return []
+    _fit._init(circuit, logs, [p.refs for p in params], channels, None, rtol)
+    return _fit._metrics(values)
+
+
+def _signatures(circuit, logs, params, values, channels, rtol):
+    """Strongest correlations and best lag of each channel's residual on the
+    first fit log."""
+    _fit._init(circuit, logs[:1], [p.refs for p in params], channels, None, rtol)
+    rp = _fit._STATE["replays"][0]
+    sim = rp.run(_fit._flat(values))
+    result = rp.last_result
+    commands = {col: rp.log.column(col) for col in rp.drive}
+    sigs, lags = {}, {}
+    for col, y in sim.items():
+        meas = rp.measured[col]
+        sig = signature(rp.t, y - meas, meas, y, result, commands)
+        sigs[col] = strongest(sig)
+        lags[col] = sig["lag [s]"]
+    return sigs, lags

@@ -1,0 +1,100 @@
+"""The diagnose report: text for the terminal, report.md, and a PNG per log
+of each channel's residual before and after."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from hydrasim.calibration import fit as _fit
+from hydrasim.diagnose.loop import Diagnosis
+
+
+def text(d: Diagnosis) -> str:
+    out = []
+    for k, r in enumerate(d.rounds, 1):
+        out.append(f"round {k}: evidence (share of the residual each effect removes to first "
+                   "order), best first:")
+        for name, s in r.evidence[:6]:
+            out.append(f"    {name:32s} {s:6.3f}")
+        sig = "; ".join(f"{col}: " + ", ".join(f"{n} {v:+.2f}" for n, v in r.signatures[col])
+                        for col in list(r.signatures)[:3])
+        out.append(f"  residual correlates with: {sig}")
+        for f in r.fitted:
+            vals = ", ".join(f"{v:.4g} [{a:.4g} .. {b:.4g}] {u}" for v, (a, b), u in
+                             zip(f["values"], f["ci95"], f["units"]))
+            verdict = "ACCEPTED" if f["name"] == r.accepted else "rejected"
+            why = "" if f["significant"] else " (interval includes 'off')"
+            out.append(f"  fitted {f['name']:30s} {vals}; holdout gain {100 * f['gain']:+.1f} %"
+                       f"{why}: {verdict}")
+        if r.accepted is None:
+            out.append("  nothing improves the holdout logs enough: stop")
+    out.append("")
+    out.append("effects added: " + (", ".join(d.accepted) or "none"))
+    out.append("")
+    out.append(table(d))
+    return "\n".join(out)
+
+
+def table(d: Diagnosis) -> str:
+    rows = [f"{'set':8s} {'log':18s} {'channel':20s} {'R before':>9s} {'R after':>8s} "
+            f"{'NRMSE before':>13s} {'NRMSE after':>12s} {'max err before':>15s} "
+            f"{'max err after':>14s}"]
+    for label, before, after in (("fit", d.before_fit, d.after_fit),
+                                 ("holdout", d.before_holdout, d.after_holdout)):
+        for a, b in zip(before, after):
+            rows.append(f"{label:8s} {a.phase:18s} {a.channel:20s} {a.r:9.4f} {b.r:8.4f} "
+                        f"{100 * a.nrmse:12.2f}% {100 * b.nrmse:11.2f}% {a.max_error:15.4g} "
+                        f"{b.max_error:14.4g}")
+    return "\n".join(rows)
+
+
+def plots(d: Diagnosis, circuit, logs, folder: str, rtol) -> list[str]:
+    """One PNG per log: every channel's residual with the start model and the
+    diagnosed one."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = []
+    for log in logs:
+        runs = []
+        for params, values in ((d.start_params, d.start_values), (d.params, d.values)):
+            _fit._init(circuit, [log], [p.refs for p in params], None, None, rtol)
+            rp = _fit._STATE["replays"][0]
+            runs.append(rp.run(_fit._flat(values)))
+        cols = list(runs[0])
+        fig, axes = plt.subplots(len(cols), 1, figsize=(11, 2.2 * len(cols)), sharex=True,
+                                 squeeze=False)
+        for ax, col in zip(axes[:, 0], cols):
+            meas = rp.measured[col]
+            for sim, label, color in ((runs[0], "before", "tab:red"),
+                                      (runs[1], "after", "tab:blue")):
+                ax.plot(rp.t, sim[col] - meas, color=color, lw=0.8, label=label)
+            ax.axhline(0, color="k", lw=0.5)
+            ax.set_ylabel(f"{col}\nsim - meas", fontsize=8)
+            ax.legend(loc="upper right", fontsize=8)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.suptitle(f"{log.name}: residual before / after "
+                     f"({', '.join(d.accepted) or 'no effect added'})")
+        fig.tight_layout()
+        path = os.path.join(folder, f"residual_{log.name}.png")
+        tmp = path + ".tmp.png"
+        fig.savefig(tmp, dpi=110)
+        plt.close(fig)
+        os.replace(tmp, path)
+        files.append(path)
+    return files
+
+
+def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs) -> str:
+    md = [f"# diagnose: {os.path.basename(circuit_path)}", "",
+          f"- fit logs: {', '.join(lg.name for lg in logs)}",
+          f"- holdout logs: {', '.join(lg.name for lg in holdout) or 'none (AIC on the fit logs)'}",
+          f"- effects added: {', '.join(d.accepted) or 'none'}; {d.wall:.1f} s", "",
+          "## Rounds", "", "```", text(d), "```", "", "## Fitted parameters", "",
+          "| parameter | value | 95 % interval | unit |", "|---|---|---|---|"]
+    for p, v, (a, b) in zip(d.params, d.values, d.ci95):
+        md.append(f"| `{p.key}` | {v:.5g} | {a:.5g} .. {b:.5g} | {p.unit} |")
+    md += ["", "## Residuals", ""] + [f"![{os.path.basename(p)}]({os.path.basename(p)})"
+                                      for p in pngs] + [""]
+    return "\n".join(md)

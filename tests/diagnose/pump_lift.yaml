@@ -1,0 +1,45 @@
+# A pump-fed servo lift: the diagnose tests' circuit (baseline without any
+# of the library's effects). The pump (20 L/min) limits the fastest moves.
+name: pump lift
+simulation:
+  t_end: 3 s
+  output_step: 5 ms
+  rtol: 1e-6
+components:
+  tank: {type: tank}
+  pump: {type: fixed_pump, displacement: 13.3 cm^3/rev, speed: 1500 rpm}
+  supply: {type: volume, volume: 0.5 L}
+  relief: {type: relief_valve, cracking_pressure: 16 MPa, max_flow: 60 L/min}
+  valve:
+    type: servo_valve
+    spool_stroke: 1 mm
+    natural_frequency: 80 Hz
+    damping: 0.7
+    rated_flow: 30 L/min
+    rated_pressure_drop: 7 MPa
+    leakage_area: 1e-9 m^2
+  cyl:
+    type: cylinder
+    bore: 63 mm
+    rod_diameter: 36 mm
+    stroke: 500 mm
+    dead_volume_A: 0.2 L
+    dead_volume_B: 0.2 L
+    x_init: 150 mm
+  load: {type: mass, mass: 400 kg, gravity: -9.81}
+  cmd: {type: constant, value: 0}    # replaced by the log's cmd column
+connections:
+  - [tank.port, pump.inlet, relief.T, valve.T]
+  - [pump.outlet, supply.port, relief.P, valve.P]
+  - [valve.A, cyl.A]
+  - [valve.B, cyl.B]
+  - [cyl.rod, load.port]
+  - [cmd.out, valve.cmd]
+channels:
+  pressures: absolute
+  drive:
+    cmd: cmd
+  compare:
+    cyl.x: cyl.x
+    cyl.p_cap: cyl.p_cap
+    cyl.p_rod: cyl.p_rod

@@ -1,0 +1,81 @@
+"""Undeclared-effect tests of ``diagnose`` (issue 6): measurements made with
+one effect of the library switched on, in a circuit that does not declare it
+(tests/diagnose/pump_lift.yaml), with 1 % noise on every channel; fit on one
+manoeuvre, hold out another. diagnose must name the effect first, recover its
+parameter within 15 % and cut the holdout NRMSE at least in half; on clean
+data it must add nothing."""
+import numpy as np
+import pytest
+
+import hydrasim
+from hydrasim.diagnose import diagnose
+from hydrasim.fielddata import read_log
+from tests.calibration.synthetic import command, command_b, make_log
+from tests.conftest import ROOT
+
+CIRCUIT = ROOT / "tests" / "diagnose" / "pump_lift.yaml"
+OVERLAP = {f"valve.overlap_{e}": 1e-4 for e in ("PA", "PB", "AT", "BT")}
+CASES = {   # effect: (truth, the candidate that must win, its true value)
+    "coulomb_friction": ({"cyl.coulomb_friction": 1500.0}, "coulomb_friction(cyl)", 1500.0),
+    "internal_leakage": ({"cyl.leakage": 2e-11}, "internal_leakage(cyl)", 2e-11),
+    "pump_leakage": ({"pump.leakage": 8e-12}, "pump_leakage(pump)", 8e-12),
+    "entrained_air": ({"fluid.air_fraction": 0.01}, "entrained_air(fluid)", 0.01),
+    "valve_dead_band": (OVERLAP, "valve_dead_band(valve)", 1e-4),
+    "command_delay": ({"drive:cmd.delay": 0.05}, "command_delay(cmd)", 0.05),
+    "sensor_lag": ({"channel:cyl.p_cap.lag": 0.03}, "sensor_lag(cyl.p_cap)", 0.03),
+}
+
+
+def logs_with(tmp_path, truth):
+    fit = make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command, t_end=3.0, seed=1)
+    hold = make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b, t_end=3.0,
+                    seed=2)
+    return read_log(fit), read_log(hold)
+
+
+def nrmse(rows):
+    return float(np.mean([m.nrmse for m in rows]))
+
+
+@pytest.mark.parametrize("effect", sorted(CASES))
+def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
+    truth, winner, value = CASES[effect]
+    fit, hold = logs_with(tmp_path, truth)
+    d = diagnose(hydrasim.load_circuit(CIRCUIT), [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
+    assert d.rounds[0].evidence[0][0] == winner               # ranked first by the evidence
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(value, rel=0.15)
+    assert nrmse(d.after_holdout) <= 0.5 * nrmse(d.before_holdout)
+    assert nrmse(d.after_holdout) < 0.0105                    # down to the 1 % noise
+
+
+def test_diagnose_adds_nothing_to_a_clean_model(tmp_path):
+    fit, hold = logs_with(tmp_path, {})
+    d = diagnose(hydrasim.load_circuit(CIRCUIT), [fit], [hold], workers=2)
+    assert d.accepted == []
+    assert len(d.rounds) == 1 and d.rounds[0].accepted is None
+    assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout))
+
+
+def test_diagnose_on_the_command_line_writes_report_plots_and_circuit(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+    circuit = tmp_path / "lift.yaml"
+    shutil.copy(CIRCUIT, circuit)
+    before = circuit.read_bytes()
+    fit, hold = logs_with(tmp_path, CASES["coulomb_friction"][0])
+    out = tmp_path / "rep"
+    p = subprocess.run([sys.executable, "-m", "hydrasim.cli", "diagnose", str(circuit), fit.path,
+                        "--holdout", hold.path, "--effects", "coulomb_friction,viscous_friction",
+                        "-o", str(out)], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert "effects added: coulomb_friction(cyl)" in p.stdout and "ACCEPTED" in p.stdout
+    assert circuit.read_bytes() == before
+    improved = tmp_path / "lift.diagnosed.yaml"
+    c = hydrasim.load_circuit(improved)
+    assert c.component("cyl")["coulomb_friction"] == pytest.approx(1500, rel=0.15)
+    assert (out / "report.md").read_text().count("coulomb_friction") >= 2
+    png = (out / "residual_hold.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
