@@ -236,7 +236,8 @@ def cmd_diagnose(args) -> int:
     guard_outputs([improved, os.path.join(folder, "report.md")], inputs)
     d = diagnose(circuit, logs, holdout, baseline=baseline,
                  effects=args.effects.split(",") if args.effects else None,
-                 max_effects=args.max_effects, top_k=args.top_k, workers=args.workers)
+                 max_effects=args.max_effects, top_k=args.top_k, workers=args.workers,
+                 min_gain=args.min_gain)
     print(drep.text(d))
     os.makedirs(folder, exist_ok=True)
     rtol = min(float(circuit.settings.rtol), 1e-7)
@@ -382,6 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "the whole library, see docs/diagnose.md)")
     dg.add_argument("--max-effects", type=int, default=3)
     dg.add_argument("--top-k", type=int, default=3, help="candidates fitted per round")
+    dg.add_argument("--min-gain", type=float, default=0.03, help="holdout cost reduction an "
+                    "effect must bring to be added (default 0.03)")
     dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
     dg.set_defaults(func=cmd_diagnose)

@@ -55,6 +55,23 @@ def _fp(circuit, keys, lo, hi, start):
     return FitParam(refs[0], lo, hi, start, refs[0].unit(circuit), tuple(refs[1:]))
 
 
+def _cylinder_groups(circuit: Circuit) -> list[list[str]]:
+    """Cylinders working in parallel (the same nodes at A, B and the rod, like
+    an excavator's two boom cylinders) form one group: an effect acts on
+    all of them with one value."""
+    node_of = {}
+    for k, nd in enumerate(circuit.physical_nodes()):
+        for m in nd.members:
+            node_of[m] = k
+    groups: dict = {}
+    for name, c in circuit.components.items():
+        if c.type_name == "cylinder":
+            key = (node_of.get((name, "A")), node_of.get((name, "B")),
+                   node_of.get((name, "rod")), round(c.areas()[0], 9))
+            groups.setdefault(key, []).append(name)
+    return list(groups.values())
+
+
 def _cyl_force(c) -> float:
     """A cylinder's force scale [N]: 10 MPa on its cap area."""
     return 1e7 * c.areas()[0]
@@ -65,28 +82,31 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
     skipping effects the circuit already declares (a non-default value)."""
     out: list[Candidate] = []
     comps = circuit.components
+    for names in _cylinder_groups(circuit):
+        c = comps[names[0]]
+        target = "+".join(names)
+        keys = lambda p: [f"{n}.{p}" for n in names]      # noqa: E731
+        f = _cyl_force(c)
+        if not c["coulomb_friction"] > 0:
+            out.append(Candidate("coulomb_friction", target, [_fp(
+                circuit, keys("coulomb_friction"), 1e-4 * f, 0.3 * f, 0.01 * f)],
+                [0.0], [0.01 * f], "seal friction: a force step with the sign of the "
+                "velocity; pressure jumps at every reversal, stick at low speed"))
+        if not c["viscous_friction"] > 0:
+            b = f / 0.5                                   # N per (m/s): f at 0.5 m/s
+            out.append(Candidate("viscous_friction", target, [_fp(
+                circuit, keys("viscous_friction"), 1e-4 * b, 0.5 * b, 0.01 * b)],
+                [0.0], [0.01 * b], "viscous friction: a force proportional to velocity; "
+                "damps the oil-column ringing"))
+        if not c["leakage"] > 0:
+            k = 1e-11 * (c.areas()[0] / 5e-3)             # scaled by size
+            out.append(Candidate("internal_leakage", target, [_fp(
+                circuit, keys("leakage"), 1e-4 * k, 100 * k, k)], [0.0], [k],
+                "leakage across the piston: flow proportional to the chamber pressure "
+                "difference; drift under load, chamber pressures pulled together"))
     for name, c in comps.items():
         t = c.type_name
-        if t == "cylinder":
-            f = _cyl_force(c)
-            if not c["coulomb_friction"] > 0:
-                out.append(Candidate("coulomb_friction", name, [_fp(
-                    circuit, [f"{name}.coulomb_friction"], 1e-4 * f, 0.3 * f, 0.01 * f)],
-                    [0.0], [0.01 * f], "seal friction: a force step with the sign of the "
-                    "velocity; pressure jumps at every reversal, stick at low speed"))
-            if not c["viscous_friction"] > 0:
-                b = f / 0.5                                   # N per (m/s): f at 0.5 m/s
-                out.append(Candidate("viscous_friction", name, [_fp(
-                    circuit, [f"{name}.viscous_friction"], 1e-4 * b, 0.5 * b, 0.01 * b)],
-                    [0.0], [0.01 * b], "viscous friction: a force proportional to velocity; "
-                    "damps the oil-column ringing"))
-            if not c["leakage"] > 0:
-                k = 1e-11 * (c.areas()[0] / 5e-3)             # scaled by size
-                out.append(Candidate("internal_leakage", name, [_fp(
-                    circuit, [f"{name}.leakage"], 1e-4 * k, 100 * k, k)], [0.0], [k],
-                    "leakage across the piston: flow proportional to the chamber pressure "
-                    "difference; drift under load, chamber pressures pulled together"))
-        elif t == "fixed_pump" and not c["leakage"] > 0:
+        if t == "fixed_pump" and not c["leakage"] > 0:
             q = c["displacement"] * (c["speed"] if math.isfinite(c["speed"]) else 157.0)
             k = 0.05 * q / 2e7                                # 5 % of flow at 20 MPa
             out.append(Candidate("pump_leakage", name, [_fp(

@@ -26,8 +26,11 @@ One round:
    multimodal in stiffness- and timing-like parameters) (or, without holdout logs, by AIC on the
    fit logs with the effective number of residuals);
 4. the winner is added if it lowers the holdout cost by at least ``min_gain``
-   (default 10 %) and its fitted value differs significantly from "off"
-   (the 95 % interval excludes it); otherwise the loop stops.
+   (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
+   the excavator, where one effect acts on one of three cylinders seen by
+   14 channels, a real effect gains 5-10 %) and its fitted value differs
+   significantly from "off" (the 95 % interval excludes it); otherwise the
+   loop stops.
 """
 from __future__ import annotations
 
@@ -108,7 +111,7 @@ def _cost(r) -> float:
 
 def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = None,
              baseline: list[FitParam] | None = None, channels: list[str] | None = None,
-             max_effects: int = 3, top_k: int = 3, min_gain: float = 0.10,
+             max_effects: int = 3, top_k: int = 3, min_gain: float = 0.03,
              min_evidence: float = 0.02, workers: int | None = None,
              rtol: float | None = None, effects: list[str] | None = None,
              coarse: float = 0.2) -> Diagnosis:
@@ -121,6 +124,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     t0 = time.perf_counter()
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
+    probe_rtol = float(circuit.settings.rtol)
     workers = workers or os.cpu_count() or 1
     params = list(baseline or [])
     values = np.array([p.nominal for p in params], float)
@@ -151,33 +155,51 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         _fill_offsets(lib, fit_logs)
         while len(accepted) < max_effects:
             sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
+            # probes and their reference run at the circuit's own tolerance (an effect's
+            # change is far above that solver error); fits run at rtol
+            e_probe = run([(circuit, fit_logs, groups(params), values, channels, probe_rtol,
+                            coarse)])[0]
             pool_c = [c for c in lib if c.name not in rejected and
                       c.name not in {a.name for a in accepted}]
             # timing effects make the cost multimodal (a delay of one ringing period fits
             # the ringing again): they are probed on a grid, and the best point is the probe
             jobs, owner = [], []
             centres = sorted({round(v, 4) for v in lags.values() if v > 0})
+            sensor_probes = {}
+            bases = None
             for i, c in enumerate(pool_c):
+                grid = [c.probe]
                 if c.effect in SCANNED:
                     # a coarse grid, and a fine one around the lags the signatures show
                     near = centres if c.effect == "command_delay" else \
                         [v for v in [lags.get(c.target, 0.0)] if v > 0]
-                    vals = set(np.round(np.linspace(0.0, SCANNED[c.effect], 21)[1:], 6))
+                    vals = set(np.round(np.linspace(0.0, SCANNED[c.effect], 11)[1:], 6))
                     for m in near:
                         vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
                     grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
-                else:
-                    grid = [c.probe]
+                if c.effect.startswith("sensor_"):
+                    # a sensor effect acts on the simulated reading only: no new simulation
+                    if bases is None:
+                        bases = _base_runs(circuit, fit_logs, params, values, channels,
+                                           probe_rtol)
+                    sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
+                                        for g in grid]
+                    continue
                 for g in grid:
                     jobs.append((circuit, fit_logs, groups(params + c.params),
-                                 np.concatenate([values, g]), channels, rtol, coarse))
+                                 np.concatenate([values, g]), channels, probe_rtol, coarse))
                     owner.append((i, g))
             outs = run(jobs)
+            for i, lst in sensor_probes.items():
+                for g, r in lst:
+                    owner.append((i, g))
+                    outs.append(r)
             probes = [None] * len(pool_c)
             for (i, g), r in zip(owner, outs):
                 if r is not None and (probes[i] is None or _cost(r[0]) < _cost(probes[i][0])):
                     probes[i] = r
                     pool_c[i].probe = list(g)
+            e, e_smooth = e_probe if e_probe is not None else (None, None)
             evidence = []
             for c, r in zip(pool_c, probes):
                 if r is None or e is None:
@@ -231,8 +253,6 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             values, ci = cal.values, cal.ci95
             cost_fit = cal.cost
             cost_hold = cal.holdout_cost_after if holdout else math.nan
-            e, e_smooth = run([(circuit, fit_logs, groups(params), values, channels, rtol,
-                                coarse)])[0]
         after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
         after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
     finally:
@@ -240,6 +260,37 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values)
+
+
+def _base_runs(circuit, logs, params, values, channels, rtol):
+    """The current model's simulated channels on every log, with the replays."""
+    _fit._init(circuit, logs, [p.refs for p in params], channels, None, rtol)
+    xf = _fit._flat(values)
+    return [(rp, rp.run(xf)) for rp in _fit._STATE["replays"]]
+
+
+def _sensor_residual(bases, c: Candidate, v: float, window: float):
+    """(full, window-averaged) normalised residual with sensor effect c at value v
+    applied to the base runs (the order of :func:`hydrasim.calibration.fit._residual`)."""
+    from hydrasim.calibration.replay import first_order_lag
+    full, smooth = [], []
+    for rp, sim in bases:
+        for col, y in sim.items():
+            if col == c.target:
+                if c.effect == "sensor_lag":
+                    y = first_order_lag(rp.t, y, v) if v > 0 else y
+                elif c.effect == "sensor_offset":
+                    y = y + v
+                else:
+                    y = v * y
+            meas = rp.measured[col]
+            ok = np.isfinite(meas)
+            span = np.ptp(meas[ok]) or 1.0
+            r = np.where(ok, (y - meas) / span, 0.0)
+            full.append(r)
+            n = max(int(round(window / rp.log.dt)), 1)
+            smooth.append(np.convolve(r, np.full(n, 1.0 / n), mode="same"))
+    return np.concatenate(full), np.concatenate(smooth)
 
 
 def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:
