@@ -123,7 +123,7 @@ def bench_calibration(repeat):
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
     log = read_log(ROOT / "data" / "excavator-field" / "boom_updown.csv")
     params = fit_params(c, dict(CALIBRATION))
-    walls, runs = [], 0
+    walls = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         cal = calibrate(c, [log], params, starts=1)

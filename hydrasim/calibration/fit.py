@@ -154,50 +154,77 @@ class Calibration:
         return "\n".join(rows)
 
 
-# ---- worker side: one Replay per log, built once per process -------------------------
-_STATE: dict = {}
+class ReplaySet:
+    """Replays of several logs with the same fitted parameters: the
+    normalised residual and the metrics at a parameter vector.
+
+    ``groups``: per fitted parameter, the ParamRefs it sets (tied parameters
+    share a value)."""
+
+    def __init__(self, circuit, logs, groups, channels=None, solver=None, rtol=None):
+        refs = [r for g in groups for r in g]
+        self.widths = [len(g) for g in groups]
+        self.replays = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
+        self.last_error = None
+
+    def flat(self, x) -> list[float]:
+        """One value per ParamRef (tied parameters repeated)."""
+        return [xi for xi, k in zip(x, self.widths) for _ in range(k)]
+
+    def runs(self, x):
+        """[(replay, simulated channels)] at x."""
+        xf = self.flat(x)
+        return [(rp, rp.run(xf)) for rp in self.replays]
+
+    def residual(self, x, window: float = 0.0) -> np.ndarray | None:
+        """Normalised residual at x (None if the model cannot run there: the
+        reason is in ``last_error``); with ``window`` [s] > 0 each channel's
+        residual is averaged over that window first (the coarse stage)."""
+        parts = []
+        xf = self.flat(x)
+        for rp in self.replays:
+            try:
+                sim = rp.run(xf)
+            except HydrasimError as exc:
+                self.last_error = str(exc)
+                return None
+            for col, y in sim.items():
+                meas = rp.measured[col]
+                ok = np.isfinite(meas)
+                span = np.ptp(meas[ok]) or 1.0
+                r = np.where(ok, (y - meas) / span, 0.0)
+                if window > 0:
+                    n = max(int(round(window / rp.log.dt)), 1)
+                    r = np.convolve(r, np.full(n, 1.0 / n), mode="same")
+                parts.append(r)
+        return np.concatenate(parts)
+
+    def metrics(self, x) -> list:
+        """R, RMSE, NRMSE, max error per log and channel at x (phase = log name)."""
+        rows = []
+        for rp, sim in self.runs(x):
+            for c in rp.channels:
+                m = metrics(rp.t, sim[c.column], rp.measured[c.column], c.column, "")
+                m.phase = rp.log.name
+                rows.append(m)
+        return rows
 
 
-def _init(circuit, logs, groups, channels, solver, rtol):
-    """``groups``: per fitted parameter, the list of ParamRefs it sets."""
-    refs = [r for g in groups for r in g]
-    _STATE["widths"] = [len(g) for g in groups]
-    _STATE["replays"] = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
+#: the ReplaySet of a pool worker process (built once by the pool's initializer)
+_WORKER: ReplaySet | None = None
 
 
-def _flat(x) -> list[float]:
-    return [xi for xi, k in zip(x, _STATE["widths"]) for _ in range(k)]
+def _init_worker(circuit, logs, groups, channels, solver, rtol):
+    global _WORKER
+    _WORKER = ReplaySet(circuit, logs, groups, channels, solver, rtol)
 
 
-def _residual(x, window: float = 0.0) -> np.ndarray:
-    """Normalised residual at x; with ``window`` [s] > 0 each channel's
-    residual is averaged over that window first (the coarse stage)."""
-    parts = []
-    xf = _flat(x)
-    for rp in _STATE["replays"]:
-        try:
-            sim = rp.run(xf)
-        except HydrasimError as exc:     # a parameter set the solver cannot run: a large cost
-            _STATE["last_error"] = str(exc)
-            return None
-        for col, y in sim.items():
-            meas = rp.measured[col]
-            ok = np.isfinite(meas)
-            span = np.ptp(meas[ok]) or 1.0
-            r = np.where(ok, (y - meas) / span, 0.0)
-            if window > 0:
-                n = max(int(round(window / rp.log.dt)), 1)
-                r = np.convolve(r, np.full(n, 1.0 / n), mode="same")
-            parts.append(r)
-    return np.concatenate(parts)
-
-
-def _residual_u(args):
+def _worker_residual(args):
     params, u, window = args
-    return _residual([p.from_u(ui) for p, ui in zip(params, u)], window)
+    return _WORKER.residual([p.from_u(ui) for p, ui in zip(params, u)], window)
 
 
-def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
+def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
            window: float = 0.0):
     """One bounded least-squares run from u0; the Jacobian's columns (forward
     differences, step 1e-3 in scaled coordinates) run in the pool if given."""
@@ -210,13 +237,17 @@ def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
         if r is None:
             if state["n"] is None:
                 raise HydrasimError(f"the model cannot run at the start values: "
-                                    f"{_STATE.get('last_error')}")
+                                    f"{rs.last_error}")
             return np.full(state["n"], 10.0)        # penalty: the optimiser steps back
         state["n"] = len(r)
         return r
 
+    def local(args):
+        _, uu, w = args
+        return rs.residual([p.from_u(ui) for p, ui in zip(params, uu)], w)
+
     def fun(u):
-        r = checked(_residual_u((params, u, window)))
+        r = checked(local((params, u, window)))
         state["u"], state["r"] = np.array(u), r
         return r
 
@@ -232,8 +263,8 @@ def _solve(params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
             uj[j] += d
             steps.append((uj, d))
         jobs = [(params, uj, window) for uj, _ in steps]
-        cols = list(pool.map(_residual_u, jobs)) if pool is not None else \
-            [_residual_u(j) for j in jobs]
+        cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
+            [local(j) for j in jobs]
         return np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
 
     sol = least_squares(fun, np.clip(u0, lo, hi), jac=jac, bounds=(lo, hi), method="trf",
@@ -261,12 +292,12 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     refs = [p.refs for p in params]
     if rtol is None:
         rtol = min(float(circuit.settings.rtol), 1e-7)
-    _init(circuit, logs, refs, channels, solver, rtol)
+    rs = ReplaySet(circuit, logs, refs, channels, solver, rtol)
     nominal = np.array([p.nominal for p in params])
-    r0 = _residual(nominal)
+    r0 = rs.residual(nominal)
     if r0 is None:
-        raise HydrasimError(f"the model cannot run at the nominal values: {_STATE['last_error']}")
-    before = _metrics(nominal)
+        raise HydrasimError(f"the model cannot run at the nominal values: {rs.last_error}")
+    before = rs.metrics(nominal)
     u_nom = np.array([p.to_u(p.nominal) for p in params])
     u_starts = [u_nom]
     if starts > 1:
@@ -276,11 +307,11 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
         u_starts += list(lo + lhs * (hi - lo))
     workers = workers or os.cpu_count() or 1
     if workers > 1:
-        with ProcessPoolExecutor(workers, initializer=_init,
+        with ProcessPoolExecutor(workers, initializer=_init_worker,
                                  initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
-            outs = [_two_stage(params, u, max_nfev, ex, coarse) for u in u_starts]
+            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse) for u in u_starts]
     else:
-        outs = [_two_stage(params, u, max_nfev, None, coarse) for u in u_starts]
+        outs = [_two_stage(rs, params, u, max_nfev, None, coarse) for u in u_starts]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
@@ -300,15 +331,15 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
                    for p, ui, s in zip(params, u, sd_u)])
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov_u / np.outer(sd_u, sd_u)
-    after = _metrics(x)
+    after = rs.metrics(x)
     starts_out = [(np.array([p.from_u(ui) for p, ui in zip(params, o[0])]), o[1]) for o in outs]
-    runs = sum(rp.runs for rp in _STATE["replays"])
+    runs = sum(rp.runs for rp in rs.replays)
     hold_before, hold_after = [], []
     hc_before = hc_after = math.nan
     if holdout:
-        _init(circuit, holdout, refs, channels, solver, rtol)
-        hold_before, hold_after = _metrics(nominal), _metrics(x)
-        rb, ra = _residual(nominal), _residual(x)
+        hs = ReplaySet(circuit, holdout, refs, channels, solver, rtol)
+        hold_before, hold_after = hs.metrics(nominal), hs.metrics(x)
+        rb, ra = hs.residual(nominal), hs.residual(x)
         hc_before = math.inf if rb is None else float(0.5 * np.sum(rb ** 2))
         hc_after = math.inf if ra is None else float(0.5 * np.sum(ra ** 2))
     return Calibration(params, x, std, ci, corr, float(0.5 * np.sum(r0 ** 2)), cost, starts_out,
@@ -316,25 +347,13 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
                        time.perf_counter() - t0, runs)
 
 
-def _two_stage(params, u, max_nfev, pool, coarse):
+def _two_stage(rs, params, u, max_nfev, pool, coarse):
     if coarse > 0:
-        u = _solve(params, u, max_nfev, pool, coarse)[0]
-    return _solve(params, u, max_nfev, pool)
+        u = _solve(rs, params, u, max_nfev, pool, coarse)[0]
+    return _solve(rs, params, u, max_nfev, pool)
 
 
 def _lag1(r: np.ndarray) -> float:
     r = r - r.mean()
     d = float(np.dot(r, r))
     return float(np.clip(np.dot(r[1:], r[:-1]) / d, 0.0, 0.999)) if d > 0 else 0.0
-
-
-def _metrics(x) -> list:
-    rows = []
-    xf = _flat(x)
-    for rp in _STATE["replays"]:
-        sim = rp.run(xf)
-        for c in rp.channels:
-            m = metrics(rp.t, sim[c.column], rp.measured[c.column], c.column, "")
-            m.phase = rp.log.name
-            rows.append(m)
-    return rows

@@ -42,8 +42,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hydrasim.calibration import fit as _fit
-from hydrasim.calibration.fit import FitParam, calibrate
+from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import signature, strongest
@@ -88,11 +87,11 @@ SCANNED = {"command_delay": 0.3, "sensor_lag": 0.2}
 
 def _residual_job(args):
     circuit, logs, groups, values, channels, rtol, *window = args
-    _fit._init(circuit, logs, groups, channels, None, rtol)
+    rs = ReplaySet(circuit, logs, groups, channels, None, rtol)
     if window and window[0] > 0:       # (full, averaged over the window)
-        r = _fit._residual(values)
-        return None if r is None else (r, _fit._residual(values, window[0]))
-    return _fit._residual(values)
+        r = rs.residual(values)
+        return None if r is None else (r, rs.residual(values, window[0]))
+    return rs.residual(values)
 
 
 def _score(d, e) -> float:
@@ -264,9 +263,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
 
 def _base_runs(circuit, logs, params, values, channels, rtol):
     """The current model's simulated channels on every log, with the replays."""
-    _fit._init(circuit, logs, [p.refs for p in params], channels, None, rtol)
-    xf = _fit._flat(values)
-    return [(rp, rp.run(xf)) for rp in _fit._STATE["replays"]]
+    return ReplaySet(circuit, logs, [p.refs for p in params], channels, None, rtol).runs(values)
 
 
 def _sensor_residual(bases, c: Candidate, v: float, window: float):
@@ -306,16 +303,14 @@ def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:
 def _metrics_of(circuit, logs, params, values, channels, rtol):
     if not logs:
         return []
-    _fit._init(circuit, logs, [p.refs for p in params], channels, None, rtol)
-    return _fit._metrics(values)
+    return ReplaySet(circuit, logs, [p.refs for p in params], channels, None, rtol).metrics(values)
 
 
 def _signatures(circuit, logs, params, values, channels, rtol):
     """Strongest correlations and best lag of each channel's residual on the
     first fit log."""
-    _fit._init(circuit, logs[:1], [p.refs for p in params], channels, None, rtol)
-    rp = _fit._STATE["replays"][0]
-    sim = rp.run(_fit._flat(values))
+    rp, sim = ReplaySet(circuit, logs[:1], [p.refs for p in params], channels, None,
+                        rtol).runs(values)[0]
     result = rp.last_result
     commands = {col: rp.log.column(col) for col in rp.drive}
     sigs, lags = {}, {}

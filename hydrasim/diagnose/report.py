@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
 
-from hydrasim.calibration import fit as _fit
+from hydrasim.calibration.fit import ReplaySet
 from hydrasim.diagnose.loop import Diagnosis
 
 
@@ -59,9 +58,9 @@ def plots(d: Diagnosis, circuit, logs, folder: str, rtol) -> list[str]:
     for log in logs:
         runs = []
         for params, values in ((d.start_params, d.start_values), (d.params, d.values)):
-            _fit._init(circuit, [log], [p.refs for p in params], None, None, rtol)
-            rp = _fit._STATE["replays"][0]
-            runs.append(rp.run(_fit._flat(values)))
+            rp, sim = ReplaySet(circuit, [log], [p.refs for p in params], None, None,
+                                rtol).runs(values)[0]
+            runs.append(sim)
         cols = list(runs[0])
         fig, axes = plt.subplots(len(cols), 1, figsize=(11, 2.2 * len(cols)), sharex=True,
                                  squeeze=False)
