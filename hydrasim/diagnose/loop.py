@@ -21,9 +21,11 @@ One round:
    the probe and the fit's start (the global stage);
 3. the best-ranked candidates are each **fitted** (their parameters plus the
    baseline's and the accepted effects', jointly) on the fit logs and
-   **scored on the holdout logs** (each fit first on residuals averaged
-   over 0.2 s, then on the full ones: ringing makes the full cost
-   multimodal in stiffness- and timing-like parameters) (or, without holdout logs, by AIC on the
+   **scored on the holdout logs** (every fit first on residuals averaged over
+   0.2 s, then on the full ones: ringing makes the full cost multimodal in
+   stiffness- and timing-like parameters, and on the excavator a friction
+   fit without the coarse stage stopped at another minimum, 10.1 instead of
+   12.2 kN, after which the next round no longer found the boom's friction) (or, without holdout logs, by AIC on the
    fit logs with the effective number of residuals);
 4. the winner is added if it lowers the holdout cost by at least ``min_gain``
    (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
@@ -92,6 +94,12 @@ def _residual_job(args):
         r = rs.residual(values)
         return None if r is None else (r, rs.residual(values, window[0]))
     return rs.residual(values)
+
+
+def _fit_job(args):
+    circuit, logs, ps, channels, rtol, holdout, coarse, workers = args
+    return calibrate(circuit, logs, ps, channels=channels, workers=workers, rtol=rtol,
+                     holdout=holdout, coarse=coarse)
 
 
 def _score(d, e) -> float:
@@ -212,12 +220,17 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             evidence.sort(key=lambda ce: -ce[1])
             tried = []
             best = None
-            for c, score in evidence[:top_k]:
-                if score < min_evidence:
-                    break
-                ps = params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)]
-                cal = calibrate(circuit, fit_logs, ps, channels=channels, workers=workers,
-                                rtol=rtol, holdout=holdout, coarse=coarse)
+            chosen = [(c, sc) for c, sc in evidence[:top_k] if sc >= min_evidence]
+            # the candidates are fitted side by side, one process each (a fit of one
+            # parameter has a single Jacobian column: nothing to share out inside it)
+            fit_jobs = [(circuit, fit_logs,
+                         params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
+                         channels, rtol, holdout, coarse,
+                         1 if pool and len(chosen) > 1 else workers)
+                        for c, _ in chosen]
+            cals = list(pool.map(_fit_job, fit_jobs)) if pool and len(chosen) > 1 else \
+                [_fit_job(j) for j in fit_jobs]
+            for (c, score), cal in zip(chosen, cals):
                 k = len(c.params)
                 new_vals = cal.values[-k:]
                 new_ci = cal.ci95[-k:]
