@@ -117,8 +117,8 @@ def cmd_compare(args) -> int:
                               extra_phases=phases)
     except SolverError as exc:
         if exc.partial is not None:
-            from hydrasim.report import _sha
-            exc.partial.provenance.update(log=args.log, log_sha256=_sha(args.log, 64))
+            from hydrasim.result import file_sha256
+            exc.partial.provenance.update(log=args.log, log_sha256=file_sha256(args.log, 64))
         os.makedirs(out, exist_ok=True)
         _keep_partial(exc, os.path.join(out, "simulated.partial.csv"), [args.circuit, args.log])
         raise
@@ -137,22 +137,29 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def cmd_calibrate(args) -> int:
-    import hydrasim
-    from hydrasim.calibration import calibrate, fit_params, parse_bounds
+def _fit_specs(items, circuit) -> dict:
+    """--fit 'COMP.PARAM[,COMP.PARAM...][=LOW..HIGH]' items -> {key: (lo, hi) or None}."""
+    from hydrasim.calibration import parse_bounds
     from hydrasim.calibration.replay import ParamRef
-    from hydrasim.calibration.yaml_edit import calibrated_text
-    from hydrasim.fielddata import read_log
-    from hydrasim.report import _sha
-    from hydrasim.result import atomic_write, now_iso
-    circuit = hydrasim.load_circuit(args.circuit)
-    logs = [read_log(p) for p in args.logs]
     specs = {}
-    declared = list(((circuit.calibration or {}).get("parameters") or {}))
-    for item in args.fit or declared:
+    for item in items:
         key, _, bounds = item.partition("=")
         ref = ParamRef.parse(key.split(",")[0], circuit)
         specs[key.strip()] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+    return specs
+
+
+def cmd_calibrate(args) -> int:
+    import hydrasim
+    from hydrasim.calibration import calibrate, fit_params
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.fielddata import read_log
+    from hydrasim.result import file_sha256
+    from hydrasim.result import atomic_write, now_iso
+    circuit = hydrasim.load_circuit(args.circuit)
+    logs = [read_log(p) for p in args.logs]
+    declared = list(((circuit.calibration or {}).get("parameters") or {}))
+    specs = _fit_specs(args.fit or declared, circuit)
     if not specs:
         raise HydrasimError("nothing to fit: give --fit COMPONENT.PARAM[=LOW..HIGH] (repeatable) "
                             "or list parameters under calibration.parameters in the circuit")
@@ -197,8 +204,8 @@ def cmd_calibrate(args) -> int:
             print(f"{a.phase:20s} {a.channel:24s} {a.r:9.4f} {b.r:8.4f} {100 * a.nrmse:12.2f}% "
                   f"{100 * b.nrmse:11.2f}%")
     header = [f"calibrated by hydrasim {hydrasim.__version__} on {now_iso()} from "
-              f"{args.circuit} (sha256 {_sha(args.circuit)})",
-              "logs: " + ", ".join(f"{p} (sha256 {_sha(p)})" for p in args.logs)]
+              f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
+              "logs: " + ", ".join(f"{p} (sha256 {file_sha256(p)})" for p in args.logs)]
     for p, v, (a, b) in zip(params, cal.values, cal.ci95):
         header.append(f"  {p.key}: {p.nominal:.6g} -> {v:.6g} {p.unit} "
                       f"(95 % interval {a:.6g} .. {b:.6g})")
@@ -212,22 +219,17 @@ def cmd_calibrate(args) -> int:
 
 def cmd_diagnose(args) -> int:
     import hydrasim
-    from hydrasim.calibration import fit_params, parse_bounds
-    from hydrasim.calibration.replay import ParamRef
+    from hydrasim.calibration import fit_params
     from hydrasim.calibration.yaml_edit import calibrated_text
     from hydrasim.diagnose import diagnose
     from hydrasim.diagnose import report as drep
     from hydrasim.fielddata import read_log
-    from hydrasim.report import _sha
+    from hydrasim.result import file_sha256
     from hydrasim.result import atomic_write, now_iso
     circuit = hydrasim.load_circuit(args.circuit)
     logs = [read_log(p) for p in args.logs]
     holdout = [read_log(p) for p in args.holdout or []]
-    specs = {}
-    for item in args.fit or []:
-        key, _, bounds = item.partition("=")
-        ref = ParamRef.parse(key.split(",")[0], circuit)
-        specs[key.strip()] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+    specs = _fit_specs(args.fit or [], circuit)
     baseline = fit_params(circuit, specs) if specs else []
     folder = args.output or f"diagnose_{os.path.splitext(os.path.basename(args.circuit))[0]}"
     stem, _ = os.path.splitext(args.circuit)
@@ -249,7 +251,7 @@ def cmd_diagnose(args) -> int:
     virtual = [f"{r.key} = {v:.6g} {p.unit}" for p, v in zip(d.params, d.values) for r in p.refs
                if r.virtual]
     header = [f"diagnosed by hydrasim {hydrasim.__version__} on {now_iso()} from {args.circuit} "
-              f"(sha256 {_sha(args.circuit)})",
+              f"(sha256 {file_sha256(args.circuit)})",
               "fit logs: " + ", ".join(args.logs) + "; holdout: " +
               (", ".join(args.holdout) if args.holdout else "none"),
               "effects added: " + (", ".join(d.accepted) or "none")]

@@ -5,7 +5,6 @@ report never writes over an input file."""
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import math
 import os
@@ -13,7 +12,7 @@ import os
 import numpy as np
 
 from hydrasim.compare import Comparison
-from hydrasim.result import atomic_write, guard_outputs, now_iso
+from hydrasim.result import atomic_write, file_sha256, guard_outputs, now_iso
 
 SCALE = {"Pa": (1e-6, "MPa"), "m": (1e3, "mm"), "m/s": (1e3, "mm/s"), "N": (1e-3, "kN"),
          "m^3/s": (6e4, "L/min"), "rad": (180 / math.pi, "deg")}
@@ -125,14 +124,6 @@ def plot_group(cmp: Comparison, name: str, cols: list[str], path: str) -> None:
     os.replace(tmp, path)
 
 
-def _sha(path, n=16):
-    try:
-        with open(path, "rb") as f:
-            return hashlib.sha256(f.read()).hexdigest()[:n]
-    except OSError:
-        return "-"
-
-
 def write(cmp: Comparison, folder: str, circuit_path: str, inputs: list[str],
           group_spec: dict | None = None) -> list[str]:
     """Write metrics.csv, one PNG per group and report.md into folder."""
@@ -145,8 +136,8 @@ def write(cmp: Comparison, folder: str, circuit_path: str, inputs: list[str],
     written = []
     buf = io.StringIO()
     buf.write(f"# hydrasim: {hydrasim.__version__}\n# date: {now_iso()}\n"
-              f"# circuit: {circuit_path}\n# circuit_sha256: {_sha(circuit_path, 64)}\n"
-              f"# log: {cmp.log.path}\n# log_sha256: {_sha(cmp.log.path, 64)}\n")
+              f"# circuit: {circuit_path}\n# circuit_sha256: {file_sha256(circuit_path, 64)}\n"
+              f"# log: {cmp.log.path}\n# log_sha256: {file_sha256(cmp.log.path, 64)}\n")
     w = csv.writer(buf, lineterminator="\n")
     keys = list(cmp.metrics[0].row()) if cmp.metrics else []
     w.writerow(keys)
@@ -162,8 +153,8 @@ def write(cmp: Comparison, folder: str, circuit_path: str, inputs: list[str],
         written.append(png)
     st = cmp.result.stats
     md = [f"# {cmp.log.name}: simulated vs measured", "",
-          f"- circuit: `{circuit_path}` (sha256 {_sha(circuit_path)})",
-          f"- log: `{cmp.log.path}` (sha256 {_sha(cmp.log.path)}), {len(cmp.t)} samples, "
+          f"- circuit: `{circuit_path}` (sha256 {file_sha256(circuit_path)})",
+          f"- log: `{cmp.log.path}` (sha256 {file_sha256(cmp.log.path)}), {len(cmp.t)} samples, "
           f"{cmp.log.duration:g} s",
           f"- hydrasim {hydrasim.__version__}, {now_iso()}; solver {st.get('solver')}, "
           f"rtol {st.get('rtol')}, {st.get('steps')} steps, solve {cmp.timing.get('solve', 0):.2f} s",

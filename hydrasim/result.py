@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import datetime as _dt
+import hashlib
 import io
 import os
 import tempfile
@@ -126,6 +127,15 @@ def guard_outputs(outputs, inputs) -> None:
             if same_file(o, i):
                 raise HydrasimError(f"refusing to write {o}: it is the input file {i}; "
                                     "give another output name (-o)")
+
+
+def file_sha256(path, n: int = 16) -> str:
+    """The first n hex digits of a file's SHA-256 (provenance), or '-'."""
+    try:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()[:n]
+    except OSError:
+        return "-"
 
 
 def now_iso() -> str:

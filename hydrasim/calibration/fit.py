@@ -154,6 +154,21 @@ class Calibration:
         return "\n".join(rows)
 
 
+def normalised_residual(rp: Replay, col: str, y: np.ndarray) -> np.ndarray:
+    """(simulated - measured) / range(measured) of one channel; 0 where the
+    measurement is missing."""
+    meas = rp.measured[col]
+    ok = np.isfinite(meas)
+    span = np.ptp(meas[ok]) or 1.0
+    return np.where(ok, (y - meas) / span, 0.0)
+
+
+def averaged(r: np.ndarray, window: float, dt: float) -> np.ndarray:
+    """Moving average of r over ``window`` [s] (samples ``dt`` apart)."""
+    n = max(int(round(window / dt)), 1)
+    return np.convolve(r, np.full(n, 1.0 / n), mode="same")
+
+
 class ReplaySet:
     """Replays of several logs with the same fitted parameters: the
     normalised residual and the metrics at a parameter vector.
@@ -189,14 +204,8 @@ class ReplaySet:
                 self.last_error = str(exc)
                 return None
             for col, y in sim.items():
-                meas = rp.measured[col]
-                ok = np.isfinite(meas)
-                span = np.ptp(meas[ok]) or 1.0
-                r = np.where(ok, (y - meas) / span, 0.0)
-                if window > 0:
-                    n = max(int(round(window / rp.log.dt)), 1)
-                    r = np.convolve(r, np.full(n, 1.0 / n), mode="same")
-                parts.append(r)
+                r = normalised_residual(rp, col, y)
+                parts.append(averaged(r, window, rp.log.dt) if window > 0 else r)
         return np.concatenate(parts)
 
     def metrics(self, x) -> list:

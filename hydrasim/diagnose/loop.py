@@ -44,7 +44,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate
+from hydrasim.calibration.fit import (FitParam, ReplaySet, averaged, calibrate,
+                                      normalised_residual)
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import signature, strongest
@@ -293,13 +294,9 @@ def _sensor_residual(bases, c: Candidate, v: float, window: float):
                     y = y + v
                 else:
                     y = v * y
-            meas = rp.measured[col]
-            ok = np.isfinite(meas)
-            span = np.ptp(meas[ok]) or 1.0
-            r = np.where(ok, (y - meas) / span, 0.0)
+            r = normalised_residual(rp, col, y)
             full.append(r)
-            n = max(int(round(window / rp.log.dt)), 1)
-            smooth.append(np.convolve(r, np.full(n, 1.0 / n), mode="same"))
+            smooth.append(averaged(r, window, rp.log.dt))
     return np.concatenate(full), np.concatenate(smooth)
 
 
