@@ -16,6 +16,7 @@ FAMILY = {
     "boundaries": "Boundaries", "pumps": "Pumps and motors", "valves": "Valves",
     "cylinders": "Cylinders", "lines": "Volumes and hoses", "loads": "Mechanical loads",
     "control": "Control and signal blocks", "sources": "Signal sources", "sensors": "Sensors",
+    "linkages": "Excavator linkage", "soil": "Soil",
 }
 
 
@@ -76,7 +77,9 @@ def components_markdown() -> str:
         fam = cls.__module__.rsplit(".", 1)[-1]
         groups.setdefault(fam, []).append(cls)
     body = []
-    for fam, title in FAMILY.items():
+    titles = dict(FAMILY)
+    titles.update({fam: fam.capitalize() for fam in groups if fam not in FAMILY})  # none dropped
+    for fam, title in titles.items():
         if fam not in groups:
             continue
         body.append(f"## {title}\n")
