@@ -131,6 +131,40 @@ def bench_calibration(repeat):
     return statistics.median(walls), min(walls), max(walls), cal
 
 
+def bench_soil(repeat):
+    """Soil estimation from 300 samples of dig_1m (the issue's case): the
+    analytical fit (all four soil parameters, on the model's own wrenches
+    with 5 % noise so that the answer is known), the empirical regression,
+    and the FEE force prediction per sample."""
+    import copy
+    import math
+    from hydrasim.fielddata import read_log
+    from hydrasim.soil import estimate as E
+    from hydrasim.soil.dig import Machine, from_log
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    g = from_log(Machine.from_circuit(c), read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
+    true = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
+    W = E.model_wrench(g, true)
+    F = np.hypot(W[:, 0], W[:, 1])
+    rng = np.random.default_rng(0)
+    s = copy.copy(g)
+    s.fx = W[:, 0] + 0.05 * F * rng.standard_normal(len(F))
+    s.fz = W[:, 1] + 0.05 * F * rng.standard_normal(len(F))
+    s.moment = W[:, 2] * (1 + 0.05 * rng.standard_normal(len(F)))
+    m = np.zeros(len(g.t), bool)
+    m[np.flatnonzero(E.default_mask(g))[:300]] = True
+    E.fit_fee(s, m)
+    E.fit_empirical(s, m)                        # warm-up (kernel load)
+    fee, emp, pred = [], [], []
+    for _ in range(repeat):
+        fee.append(E.fit_fee(s, m).seconds)
+        emp.append(E.fit_empirical(s, m).seconds)
+        t0 = time.perf_counter()
+        E.model_wrench(g, true, m)
+        pred.append((time.perf_counter() - t0) / m.sum())
+    return statistics.median(fee), statistics.median(emp), statistics.median(pred)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -139,7 +173,15 @@ def main(argv=None):
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     ap.add_argument("--calibration", action="store_true",
                     help="only the calibration case (5 parameters, one excavator log)")
+    ap.add_argument("--soil", action="store_true",
+                    help="only the soil estimation case (300 samples of dig_1m)")
     args = ap.parse_args(argv)
+    if args.soil:
+        fee, emp, pred = bench_soil(args.repeat)
+        print(f"machine: {machine()}\nsoil estimation from 300 samples, median of {args.repeat}: "
+              f"analytical (4 parameters, 16 starts, 3 refined) {fee * 1e3:.1f} ms, empirical "
+              f"{emp * 1e3:.2f} ms; FEE wrench prediction {pred * 1e6:.1f} us per sample")
+        return
     if args.calibration:
         med, lo, hi, cal = bench_calibration(args.repeat)
         print(f"machine: {machine()}\ncalibration, 5 parameters on boom_updown (16 s), 1 start, "

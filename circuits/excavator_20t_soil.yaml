@@ -105,10 +105,14 @@ components:
     arm_angle_init: -60 deg
     bucket_angle_init: -40 deg
   soil:
+    # phi, delta, cohesion fitted on the three field digs by hydrasim.soil.estimate
+    # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3;
+    # phi sits at the fit's lower bound: the FEE's depth law does not match these digs
+    # (docs/soil.md). Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
     type: fee_soil
-    phi: 35 deg
-    delta: 22 deg
-    cohesion: 5 kPa
+    phi: 10 deg
+    delta: 31.9 deg
+    cohesion: 0 kPa
     density: 1700 kg/m^3
     width: 1.1 m
     capacity: 1.0 m^3
@@ -141,6 +145,7 @@ connections:
   - [att.bucket_abs, soil.bucket_abs]
   - [soil.fx, att.tip_fx]
   - [soil.fz, att.tip_fz]
+  - [soil.payload, att.payload]
   - [boom_cmd.out, boom_valve.cmd]
   - [arm_cmd.out, arm_valve.cmd]
   - [bucket_cmd.out, bucket_valve.cmd]

@@ -20,8 +20,8 @@ JOINTS = ("boom", "arm", "bucket")
 def linkage_pose_kernel(t, y, yp, res, w, P, I):
     """Cylinder positions and speeds from the joint state (runs first: the
     linkage drives its cylinder nodes)."""
-    s = I[10]
-    o = I[11]
+    s = I[11]
+    o = I[12]
     G = P[:NG]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
@@ -46,11 +46,11 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
 def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     """M(q) qdd + h(q, qd) = g(q) + J^T F - c qd (runs last: reads the forces
     the cylinders put on their nodes)."""
-    s = I[10]
-    o = I[11]
+    s = I[11]
+    o = I[12]
     G = P[:NG]
     damping = P[NG:NG + 3]
-    payload = P[NG + 3]
+    payload = P[NG + 3] if I[10] < 0 else max(w[I[10]], 0.0)
     fx = P[NG + 4] if I[3] < 0 else w[I[3]]
     fz = P[NG + 5] if I[4] < 0 else w[I[4]]
     q = y[s:s + 3]
@@ -81,7 +81,8 @@ class ExcavatorLinkage(Component):
     to its three cylinders.
 
     Ports: ``tip_fx``, ``tip_fz`` (signal in, N, optional: an external force
-    on the bucket at the tooth tip, e.g. from the soil); ``tip_x``,
+    on the bucket at the tooth tip, e.g. from the soil); ``payload``
+    (signal in, kg, optional: mass carried in the bucket); ``tip_x``,
     ``tip_z`` [m], ``tip_vx``, ``tip_vz`` [m/s], ``bucket_abs`` [rad]
     (signal out: tooth tip position and velocity in the machine frame, the
     bucket's absolute angle); ``boom_cyl``,
@@ -97,7 +98,9 @@ class ExcavatorLinkage(Component):
     centres of mass, inertias, four-bar, cylinder lengths; relative to the
     circuit file); ``boom_angle_init``, ``arm_angle_init``,
     ``bucket_angle_init`` [rad]; ``joint_damping`` [N m s/rad] per joint
-    (0); ``payload`` [kg] in the bucket at its centre of mass (0);
+    (0); ``payload`` [kg] in the bucket at its centre of mass (0; the
+    ``payload`` signal input replaces it when connected, e.g. from a
+    ``fee_soil``);
     ``tip_force_x``, ``tip_force_z`` [N] (0) when the tip ports are free.
     Equations::
 
@@ -125,7 +128,8 @@ class ExcavatorLinkage(Component):
              Port("tip_z", SIGNAL_OUT, "tooth tip z, machine frame [m]"),
              Port("tip_vx", SIGNAL_OUT, "tooth tip velocity x [m/s]"),
              Port("tip_vz", SIGNAL_OUT, "tooth tip velocity z [m/s]"),
-             Port("bucket_abs", SIGNAL_OUT, "bucket x axis from the horizontal [rad]"))
+             Port("bucket_abs", SIGNAL_OUT, "bucket x axis from the horizontal [rad]"),
+             Port("payload", SIGNAL_IN, "mass carried in the bucket [kg]", "payload"))
     params = (Param("file", "", None, "linkage YAML file", kind="str"),
               Param("boom_angle_init", "rad", 0.0, "initial boom angle"),
               Param("arm_angle_init", "rad", -1.5, "initial arm angle"),
@@ -149,11 +153,11 @@ class ExcavatorLinkage(Component):
     free_to_ground = ("boom_cyl", "arm_cyl", "bucket_cyl")
     kernel = linkage_pose_kernel
     post_kernel = linkage_dynamics_kernel
-    post_inputs = ("tip_fx", "tip_fz")
+    post_inputs = ("tip_fx", "tip_fz", "payload")
     # dq/dt = w reads only the joint state; joint j's equation of motion reads
-    # the force of its own cylinder and the tip force
+    # the force of its own cylinder, the tip force and the payload
     row_ports = {**{f"q_{j}": () for j in JOINTS},
-                 **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz") for j in JOINTS}}
+                 **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz", "payload") for j in JOINTS}}
     linkage = None
 
     def bind(self, base_dir: str | None) -> list[tuple[str, str]]:

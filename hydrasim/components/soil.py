@@ -12,25 +12,31 @@ from hydrasim.components.base import (SIGNAL_IN, SIGNAL_OUT, Component, Output, 
 from hydrasim.numerics import smooth_clip, smooth_pos, table
 
 GRAV = 9.81
+SLOPE_MAX = 0.6          # rad: terrain slopes are limited to +-34 deg inside the FEE
+SLOPE_BASE = 0.05        # m: half-width of the central difference for the local slope
 
 
 @njit(cache=True)
-def _fee_force(d, wdt, rho, beta, phi, delta, c, gam, vs):
-    cb = math.cos(beta) / math.sin(beta)
-    cbp = math.cos(beta + phi) / math.sin(beta + phi)
-    cr = math.cos(rho) / math.sin(rho)
-    D = math.cos(rho + delta) + math.sin(rho + delta) * cbp
-    n_w = (cr + cb) / (2.0 * D)
-    n_c = (1.0 + cb * cbp) / D
-    n_q = (cr + cb) / D
-    return d * d * wdt * gam * GRAV * n_w + c * wdt * d * n_c + vs * gam * GRAV * n_q
+def _fee_force(d, wdt, rho, beta, phi, delta, c, gam, vs, alpha, ca):
+    """Blade force [N] on the wedge failing at ``beta`` (all angles in rad):
+    wedge equilibrium with the surface at slope ``alpha`` (rising ahead of
+    the blade), see :mod:`hydrasim.soil.fee`."""
+    ca_ = math.cos(alpha)
+    s = d * ca_ / math.sin(rho + alpha)            # blade length in the soil
+    r = d * ca_ / math.sin(beta - alpha)           # failure plane length
+    weight = 0.5 * gam * GRAV * wdt * s * r * math.sin(rho + beta)
+    surcharge = vs * gam * GRAV * (s * math.cos(rho) + r * math.cos(beta)) / d
+    return ((weight + surcharge) * math.sin(beta + phi) + c * wdt * r * math.cos(phi)
+            - ca * wdt * s * math.cos(rho + beta + phi)) / math.sin(rho + delta + beta + phi)
 
 
 @njit(cache=True)
-def fee_least(d, wdt, rho, phi, delta, c, gam, vs):
+def fee_least(d, wdt, rho, phi, delta, c, gam, vs, alpha=0.0, ca=0.0):
     """(F [N], beta [rad]): the least force over the failure angle and that
-    angle (golden-section search on the wedges in equilibrium)."""
-    lo = 1e-3
+    angle (golden-section search on the wedges in equilibrium, with the
+    failure plane reaching the surface: ``alpha < beta < pi - phi - rho -
+    delta``)."""
+    lo = max(alpha, 0.0) + 1e-3
     hi = min(math.pi - phi - rho - delta, 89.0 * math.pi / 180.0) - 1e-6
     if hi <= lo:
         hi = lo + 1e-3
@@ -38,85 +44,116 @@ def fee_least(d, wdt, rho, phi, delta, c, gam, vs):
     a, b = lo, hi
     x1 = b - g * (b - a)
     x2 = a + g * (b - a)
-    f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs)
-    f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs)
+    f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs, alpha, ca)
+    f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs, alpha, ca)
     for _ in range(40):
         if f1 < f2:
             b, x2, f2 = x2, x1, f1
             x1 = b - g * (b - a)
-            f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs)
+            f1 = _fee_force(d, wdt, rho, x1, phi, delta, c, gam, vs, alpha, ca)
         else:
             a, x1, f1 = x1, x2, f2
             x2 = a + g * (b - a)
-            f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs)
+            f2 = _fee_force(d, wdt, rho, x2, phi, delta, c, gam, vs, alpha, ca)
     if f1 < f2:
         return f1, x1
     return f2, x2
 
 
 @njit(cache=True)
-def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs):
+def fee_resistance(d, wdt, rho, phi, delta, c, gam, vs, alpha=0.0, ca=0.0):
     """Least force over the failure angle [N] (see :func:`fee_least`)."""
-    return fee_least(d, wdt, rho, phi, delta, c, gam, vs)[0]
+    return fee_least(d, wdt, rho, phi, delta, c, gam, vs, alpha, ca)[0]
+
+
+@njit(cache=True)
+def force_direction(vx, vz, delta, v_eps):
+    """Unit-scaled direction of the soil force on the tip: the reversed tip
+    velocity turned by ``delta`` clockwise in the machine frame (x away from
+    the machine, z up), i.e. towards the ground for a bucket pulled in;
+    magnitude ``|v| / sqrt(|v|^2 + v_eps^2)`` so that it vanishes at rest."""
+    sp = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
+    ux, uz = -vx / sp, -vz / sp
+    cd, sd = math.cos(delta), math.sin(delta)
+    return cd * ux + sd * uz, -sd * ux + cd * uz
+
+
+@njit(cache=True)
+def terrain_slope(tx, tz, x):
+    """Slope alpha [rad] of the surface rising towards the machine (-x), by a
+    central difference over +-SLOPE_BASE (continuous in x), limited to
+    +-SLOPE_MAX."""
+    dz = table(tx, tz, x + SLOPE_BASE) - table(tx, tz, x - SLOPE_BASE)
+    a = -math.atan(dz / (2.0 * SLOPE_BASE))
+    return min(max(a, -SLOPE_MAX), SLOPE_MAX)
 
 
 @njit(cache=True)
 def soil_kernel(t, y, yp, res, w, P, I):
     x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
-    s = I[7]
-    o = I[8]
-    phi, delta, c, gam, wdt, cap, tooth, v_eps = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7]
-    n = int(P[8])
-    tx = P[9:9 + n]
-    tz = P[9 + n:9 + 2 * n]
+    s = I[8]
+    o = I[9]
+    phi, delta, c, gam, wdt, cap, tooth, v_eps, ca = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8]
+    n = int(P[9])
+    tx = P[10:10 + n]
+    tz = P[10 + n:10 + 2 * n]
     depth = smooth_pos(table(tx, tz, x) - z, 1e-3)
+    alpha = terrain_slope(tx, tz, x)
     # rake: inclination of the tooth axis from the horizontal, 15..90 deg
     rho = smooth_clip(math.asin(min(1.0, abs(math.sin(th + tooth)))), 0.26, 1.5708, 0.02)
     vs = y[s]
-    speed = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
+    v_held = min(max(vs, 0.0), cap)
     f = 0.0
     if depth > 0.0:
-        f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, min(max(vs, 0.0), cap))
-    fx = -f * vx / speed
-    fz = -f * vz / speed
-    w[I[5]] = fx
-    w[I[6]] = fz
+        f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, v_held, alpha, ca)
+    ex, ez = force_direction(vx, vz, delta, v_eps)
+    w[I[5]] = f * ex
+    w[I[6]] = f * ez
+    w[I[7]] = gam * v_held
+    speed = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
     fill = smooth_clip(1.0 - vs / cap, 0.0, 1.0, 0.02)
     res[s] = yp[s] - wdt * depth * (speed - v_eps) * fill
     w[o] = depth
     w[o + 1] = rho
     w[o + 2] = f
+    w[o + 3] = alpha
 
 
 @register
 class FEESoil(Component):
-    """Soil resistance on the bucket by the Fundamental Earthmoving Equation.
+    """Soil resistance and payload on the bucket by the Fundamental
+    Earthmoving Equation.
 
     Ports: ``tip_x``, ``tip_z``, ``tip_vx``, ``tip_vz``, ``bucket_abs``
     (signal in: from an ``excavator_linkage``); ``fx``, ``fz`` (signal out,
-    N: join to the linkage's ``tip_fx``, ``tip_fz``).
+    N: join to the linkage's ``tip_fx``, ``tip_fz``); ``payload`` (signal
+    out, kg: join to the linkage's ``payload``).
     States: ``swept_volume`` V_s [m^3] (differential).
     Parameters: ``phi`` soil friction angle, ``delta`` soil-tool friction
-    angle [rad]; ``cohesion`` c [Pa]; ``density`` gamma [kg/m^3];
-    ``width`` w [m]; ``capacity`` [m^3] (heaped bucket volume, caps V_s);
-    ``terrain_x``, ``terrain_z`` [m] (surface profile before the dig,
-    machine frame); ``tooth_angle`` [rad] (tooth axis in the bucket frame);
-    ``speed_smoothing`` v_eps [m/s] (0.02).
+    angle [rad]; ``cohesion`` c [Pa]; ``adhesion`` c_a [Pa] (soil-tool, 0);
+    ``density`` gamma [kg/m^3]; ``width`` w [m]; ``capacity`` [m^3] (heaped
+    bucket volume, caps V_s); ``terrain_x``, ``terrain_z`` [m] (surface
+    profile before the dig, machine frame); ``tooth_angle`` [rad] (tooth
+    axis in the bucket frame); ``speed_smoothing`` v_eps [m/s] (0.02).
     Equations::
 
         d = max(z_surface(x_tip) - z_tip, 0)          (depth of the tip)
+        alpha = -atan(dz_surface/dx)                  (surface rising towards the machine)
         rho = asin|sin(bucket_abs + tooth_angle)|      (tooth from horizontal, 15..90 deg)
-        F = min over beta of  d^2 w gamma g N_w + c w d N_c + V_s gamma g N_q
-        (F_x, F_z) = -F v / sqrt(|v|^2 + v_eps^2)      (opposes the tip's motion)
+        F = min over beta of  d^2 w gamma g N_w + c w d N_c + V_s gamma g N_q + c_a w d N_a
+        (F_x, F_z) = F R(-delta) (-v) / sqrt(|v|^2 + v_eps^2)
+                     (opposes the tip's motion, turned by delta towards the ground)
         dV_s/dt = w d |v| (1 - V_s / capacity)
+        payload = gamma min(V_s, capacity)             (soil carried in the bucket)
 
-    Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N].
+    Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """
     type_name = "fee_soil"
     ports = (Port("tip_x", SIGNAL_IN), Port("tip_z", SIGNAL_IN), Port("tip_vx", SIGNAL_IN),
              Port("tip_vz", SIGNAL_IN), Port("bucket_abs", SIGNAL_IN),
              Port("fx", SIGNAL_OUT, "soil force on the tip x [N]"),
-             Port("fz", SIGNAL_OUT, "soil force on the tip z [N]"))
+             Port("fz", SIGNAL_OUT, "soil force on the tip z [N]"),
+             Port("payload", SIGNAL_OUT, "soil mass carried in the bucket [kg]"))
     params = (Param("phi", "rad", None, "soil internal friction angle", "positive"),
               Param("delta", "rad", None, "soil-tool friction angle", "nonnegative"),
               Param("cohesion", "Pa", 0.0, "cohesion", "nonnegative"),
@@ -126,9 +163,11 @@ class FEESoil(Component):
               Param("terrain_x", "m", None, "terrain profile x", kind="table"),
               Param("terrain_z", "m", None, "terrain profile z", kind="table"),
               Param("tooth_angle", "rad", 0.0, "tooth axis in the bucket frame"),
-              Param("speed_smoothing", "m/s", 0.02, "speed rounding at rest", "positive"))
+              Param("speed_smoothing", "m/s", 0.02, "speed rounding at rest", "positive"),
+              Param("adhesion", "Pa", 0.0, "soil-tool adhesion", "nonnegative"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
-    outputs = (Output("depth", "m"), Output("rake", "rad"), Output("force", "N"))
+    outputs = (Output("depth", "m"), Output("rake", "rad"), Output("force", "N"),
+               Output("slope", "rad"))
     kernel = soil_kernel
 
     def validate(self):
@@ -141,4 +180,4 @@ class FEESoil(Component):
         tx, tz = self["terrain_x"], self["terrain_z"]
         return [self["phi"], self["delta"], self["cohesion"], self["density"], self["width"],
                 self["capacity"], self["tooth_angle"], self["speed_smoothing"],
-                float(tx.size)] + list(tx) + list(tz)
+                self["adhesion"], float(tx.size)] + list(tx) + list(tz)

@@ -5,13 +5,17 @@ Per sample, from the joint angles ``q`` and the terrain before the dig:
 
     tip (x, z) and velocity v = J(q) dq/dt        (linkage forward kinematics)
     d     = max(z_surface(x) - z, 0)              depth of the tooth tip [m]
-    alpha = slope of the surface at x             [rad]
+    alpha = -atan(dz_surface/dx) at x             [rad] surface rising towards the
+                                                  machine (as fee_soil)
     rho   = asin|sin(q_boom + q_arm + q_bucket + tooth_angle)|, 15..90 deg
                                                   rake: tooth from the horizontal
     dV_s/dt = w d |v| (1 - V_s / capacity)        swept volume [m^3] (as fee_soil)
 
-and the measured tip force from the cylinder pressures by the linkage's
-inverse statics (hydrasim.mechanics.statics). Statistics: time below the
+and the measured tip wrench from the cylinder pressures by the linkage's
+inverse statics (hydrasim.mechanics.statics), taken without payload; the
+wrench one kilogram in the bucket adds to it, ``payload_wrench``, lets an
+estimator (or a user) separate the soil's weight in the bucket from the
+cutting force: ``W_measured = W_soil + m_payload payload_wrench``. Statistics: time below the
 surface, energy (the integral of the cylinder forces times the cylinder
 speeds, counted where positive: work the actuators do), swept volume, peak
 force.
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydrasim.components.soil import terrain_slope
 from hydrasim.mechanics import statics as S
 from hydrasim.soil.terrain import Terrain
 
@@ -76,7 +81,9 @@ class Machine:
 class DigGeometry:
     """Per-sample arrays along a dig (see module docstring). Forces [N]:
     ``fx``, ``fz`` (on the bucket at the tip, machine frame), ``moment``
-    [N m]; ``force`` = |(fx, fz)|."""
+    [N m]; ``force`` = |(fx, fz)|; ``payload_wrench`` (n, 3) [N/kg, N/kg,
+    N m/kg]: what the inverse statics reads per kilogram carried in the
+    bucket."""
     t: np.ndarray
     x: np.ndarray
     z: np.ndarray
@@ -91,10 +98,33 @@ class DigGeometry:
     moment: np.ndarray
     power: np.ndarray          # sum of cylinder force x cylinder speed [W]
     width: float
+    payload_wrench: np.ndarray = None
+    capacity: float = 1.0
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.hypot(self.vx, self.vz)
 
     @property
     def force(self) -> np.ndarray:
         return np.hypot(self.fx, self.fz)
+
+    @classmethod
+    def concat(cls, digs: list["DigGeometry"]) -> "DigGeometry":
+        """Several digs as one sample set (times run on; same bucket)."""
+        first = digs[0]
+        t, off = [], 0.0
+        for g in digs:
+            t.append(g.t - g.t[0] + off)
+            off = t[-1][-1] + (g.t[1] - g.t[0] if len(g.t) > 1 else 0.0)
+        arrays = {k: np.concatenate([getattr(g, k) for g in digs])
+                  for k in ("x", "z", "vx", "vz", "depth", "alpha", "rake", "swept_volume", "fx",
+                            "fz", "moment", "power")}
+        pw = None
+        if all(g.payload_wrench is not None for g in digs):
+            pw = np.vstack([g.payload_wrench for g in digs])
+        return cls(np.concatenate(t), width=first.width, payload_wrench=pw,
+                   capacity=first.capacity, **arrays)
 
     def in_soil(self, min_depth: float = 0.02) -> np.ndarray:
         return self.depth > min_depth
@@ -144,13 +174,37 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
         x[k], z[k] = tip
         vx[k], vz[k] = J @ qd[k]
     depth = terrain.depth(x, z)
+    alpha = np.array([terrain_slope(terrain.x, terrain.z, xi) for xi in x])
     rake = rake_angle(q.sum(axis=1), machine.tooth_angle)
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
                                            log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
                          for j in JOINTS])
     wrench = S.from_log(lk, log, machine.cylinders, 0.0, machine.tooth_angle)
+    per_kg = np.full((n, 3), np.nan)
+    zero = np.zeros(3)
+    for k in range(n):
+        if np.all(np.isfinite(q[k])):
+            per_kg[k] = (S.solve(lk, q[k], zero, 1.0, machine.tooth_angle).wrench
+                         - S.solve(lk, q[k], zero, 0.0, machine.tooth_angle).wrench)
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
-    return DigGeometry(t, x, z, vx, vz, depth, terrain.slope(x), rake, vs, wrench["Fx"],
-                       wrench["Fz"], wrench["M"], power, machine.width)
+    return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, wrench["Fx"], wrench["Fz"],
+                       wrench["M"], power, machine.width, per_kg, machine.capacity)
+
+
+def terrain_after(result, terrain: Terrain, linkage: str = "att") -> Terrain:
+    """The terrain after a simulated dig: ``terrain`` cut along the tooth
+    tip's path of ``result`` (outputs ``<linkage>.tip_x/tip_z``; the tip path
+    lowers the surface wherever it ran below it)."""
+    x = np.asarray(result[f"{linkage}.tip_x"])
+    z = np.asarray(result[f"{linkage}.tip_z"])
+    return terrain.cut(x, z)
+
+
+def set_terrain(circuit, terrain: Terrain, soil: str = "soil") -> None:
+    """Give the ``fee_soil`` component ``soil`` of ``circuit`` a new terrain
+    (e.g. :func:`terrain_after` a dig, for the next one)."""
+    comp = circuit.component(soil)
+    comp.values["terrain_x"] = np.asarray(terrain.x, float).copy()
+    comp.values["terrain_z"] = np.asarray(terrain.z, float).copy()

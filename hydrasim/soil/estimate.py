@@ -3,17 +3,29 @@ parameters of the analytical model (the FEE) or the coefficients of the
 empirical lumped model to measured tip forces along the dig geometry
 (:mod:`hydrasim.soil.dig`).
 
-Analytical model: ``Psi = (phi, delta, c, gamma)``; the force magnitude is
-the FEE least force over the failure angle (:func:`fee_least`, the same code
-the ``fee_soil`` component runs)::
+Analytical model: ``Psi = (phi, delta, c, gamma)``. What the linkage's
+inverse statics reads at the tip (without payload) is, per sample,
+the soil's cutting force plus the weight of the soil carried in the bucket::
 
-    minimise  sum_k (F_FEE(d_k, rho_k, V_s,k; Psi) - |F_meas,k|)^2
+    W_model = F_FEE(d, rho, V_s, alpha; Psi) (e_x(delta), e_z(delta), 0)
+              + gamma V_s payload_wrench
+
+with ``F_FEE`` the least force over the failure angle (:func:`fee_least`,
+the same compiled code as the ``fee_soil`` component) and ``e`` its
+direction: the reversed tip velocity turned by ``delta`` towards the ground
+(:func:`hydrasim.components.soil.force_direction`). Least squares on the
+three wrench components (the moment divided by ``MOMENT_ARM``), on samples
+in the soil with the tip moving (the FEE describes soil failing in front of
+a moving tool). The direction carries ``delta``, the magnitude ``phi`` and
+``c``, the weight of the carried soil and of the wedge ``gamma``; from the
+magnitude alone phi and delta would trade off (correlation -1).
 
 Global stage: a Latin hypercube of starts inside the bounds, the best few
 refined by a bounded trust-region least squares (scipy) with the exact
 Jacobian: at the least-force angle ``dF/dbeta = 0``, so ``dF/dPsi`` is the
-partial derivative at fixed ``beta`` (envelope theorem). Uncertainty: the
-covariance ``s^2 (J^T J)^-1`` at the optimum, ``s^2`` the residual variance.
+partial derivative at fixed ``beta`` (envelope theorem); the direction turns
+with ``de/d delta = (e_z, -e_x)``. Uncertainty: the covariance
+``s^2 (J^T J)^-1`` at the optimum, ``s^2`` the residual variance.
 
 Empirical model: per force component (F_x, F_z, tip moment) a linear
 combination of the basis ``(d^2, cos rho, alpha, V_s, 1)``, by linear least
@@ -30,7 +42,8 @@ from numba import njit
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
-from hydrasim.components.soil import _fee_force, fee_least
+from hydrasim.components.soil import _fee_force, fee_least, force_direction
+from hydrasim.soil.dig import DigGeometry
 
 NAMES = ("phi", "delta", "cohesion", "gamma")
 UNITS = ("rad", "rad", "Pa", "kg/m^3")
@@ -38,38 +51,82 @@ UNITS = ("rad", "rad", "Pa", "kg/m^3")
 BOUNDS = (np.array([math.radians(10), math.radians(2), 0.0, 800.0]),
           np.array([math.radians(55), math.radians(40), 100e3, 3000.0]))
 _SCALE = np.array([1.0, 1.0, 1e4, 1e3])      # optimiser works on Psi / scale
+MOMENT_ARM = 1.0                              # m: moment residuals are divided by this
+MIN_SPEED = 0.05                              # m/s: samples used by default move faster
+V_EPS = 0.02                                  # m/s: as the fee_soil component
 
 
 @njit(cache=True)
-def fee_forces(d, w, rho, vs, phi, delta, c, gam):
+def fee_forces(d, w, rho, vs, phi, delta, c, gam, alpha):
     """Least FEE force [N] per sample (0 where the tip is not in the soil)."""
     n = d.shape[0]
     out = np.zeros(n)
     for k in range(n):
         if d[k] > 0.0:
-            out[k] = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k])[0]
+            out[k] = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k], alpha[k])[0]
     return out
 
 
 @njit(cache=True)
-def fee_forces_jacobian(d, w, rho, vs, phi, delta, c, gam):
-    """(F, dF/dPsi) per sample: partials at the least-force angle."""
+def fee_wrench_jacobian(d, w, rho, vs, alpha, vx, vz, pw, phi, delta, c, gam):
+    """Model wrench (n, 3) as the payload-free inverse statics reads it, and
+    its partials (n, 3, 4) with respect to Psi (see module docstring)."""
     n = d.shape[0]
-    F = np.zeros(n)
-    J = np.zeros((n, 4))
+    W = np.zeros((n, 3))
+    J = np.zeros((n, 3, 4))
     h = 1e-6
     for k in range(n):
+        ex, ez = force_direction(vx[k], vz[k], delta, V_EPS)
+        W[k, :] = gam * vs[k] * pw[k, :]
+        J[k, :, 3] = vs[k] * pw[k, :]
         if d[k] <= 0.0:
             continue
-        f, b = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k])
-        F[k] = f
-        J[k, 0] = (_fee_force(d[k], w, rho[k], b, phi + h, delta, c, gam, vs[k])
-                   - _fee_force(d[k], w, rho[k], b, phi - h, delta, c, gam, vs[k])) / (2 * h)
-        J[k, 1] = (_fee_force(d[k], w, rho[k], b, phi, delta + h, c, gam, vs[k])
-                   - _fee_force(d[k], w, rho[k], b, phi, delta - h, c, gam, vs[k])) / (2 * h)
-        J[k, 2] = _fee_force(d[k], w, rho[k], b, phi, delta, 1.0, 0.0, vs[k])    # F is linear
-        J[k, 3] = _fee_force(d[k], w, rho[k], b, phi, delta, 0.0, 1.0, vs[k])    # in c, gamma
-    return F, J
+        f, b = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k], alpha[k])
+        g = np.zeros(4)
+        g[0] = (_fee_force(d[k], w, rho[k], b, phi + h, delta, c, gam, vs[k], alpha[k], 0.0)
+                - _fee_force(d[k], w, rho[k], b, phi - h, delta, c, gam, vs[k], alpha[k], 0.0)) / (2 * h)
+        g[1] = (_fee_force(d[k], w, rho[k], b, phi, delta + h, c, gam, vs[k], alpha[k], 0.0)
+                - _fee_force(d[k], w, rho[k], b, phi, delta - h, c, gam, vs[k], alpha[k], 0.0)) / (2 * h)
+        g[2] = _fee_force(d[k], w, rho[k], b, phi, delta, 1.0, 0.0, vs[k], alpha[k], 0.0)  # F is linear
+        g[3] = _fee_force(d[k], w, rho[k], b, phi, delta, 0.0, 1.0, vs[k], alpha[k], 0.0)  # in c, gamma
+        W[k, 0] += f * ex
+        W[k, 1] += f * ez
+        for i in range(4):
+            J[k, 0, i] += g[i] * ex
+            J[k, 1, i] += g[i] * ez
+        J[k, 0, 1] += f * ez                     # the direction turns with delta
+        J[k, 1, 1] -= f * ex
+    return W, J
+
+
+def _geometry(geom, m):
+    """What the model needs per sample (on the samples ``m``)."""
+    c = np.ascontiguousarray
+    held = np.clip(geom.swept_volume, 0.0, geom.capacity)
+    pw = geom.payload_wrench if geom.payload_wrench is not None else np.zeros((len(geom.t), 3))
+    pw = np.nan_to_num(pw)
+    return (c(geom.depth[m]), c(geom.rake[m]), c(held[m]), c(geom.alpha[m]), c(geom.vx[m]),
+            c(geom.vz[m]), c(pw[m]))
+
+
+def _arrays(geom, mask):
+    m = np.asarray(mask, bool) & np.isfinite(geom.fx) & np.isfinite(geom.fz) & \
+        np.isfinite(geom.moment)
+    return _geometry(geom, m), np.column_stack([geom.fx[m], geom.fz[m], geom.moment[m]])
+
+
+def default_mask(geom, min_depth: float = 0.02, min_speed: float = MIN_SPEED) -> np.ndarray:
+    """Samples an estimator uses: tip in the soil and moving."""
+    return geom.in_soil(min_depth) & (geom.speed > min_speed)
+
+
+def model_wrench(geom, psi, mask=None) -> np.ndarray:
+    """(n, 3) wrench [N, N, N m] the payload-free inverse statics would read
+    for soil ``psi`` = (phi, delta, c, gamma) on the samples ``mask``."""
+    m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
+    d, *rest = _geometry(geom, m)
+    W, _ = fee_wrench_jacobian(d, geom.width, *rest, *map(float, psi))
+    return W
 
 
 @dataclass
@@ -78,7 +135,7 @@ class FEEFit:
     values: np.ndarray
     std: np.ndarray
     correlation: np.ndarray
-    rms: float                     # residual RMS [N]
+    rms: float                     # residual RMS of the force components [N]
     n: int                         # samples used
     seconds: float                 # wall time of the fit
     starts: int
@@ -86,10 +143,14 @@ class FEEFit:
     def params(self) -> dict:
         return dict(zip(NAMES, self.values))
 
-    def predict(self, geom) -> np.ndarray:
-        phi, delta, c, gam = self.values
-        return fee_forces(geom.depth, geom.width, geom.rake, geom.swept_volume, phi, delta, c,
-                          gam)
+    def predict_wrench(self, geom, mask=None) -> np.ndarray:
+        return model_wrench(geom, self.values, mask)
+
+    def predict(self, geom, mask=None) -> np.ndarray:
+        """Tip force magnitude [N] as the payload-free inverse statics reads
+        it (soil force plus carried soil), comparable with ``geom.force``."""
+        W = self.predict_wrench(geom, mask)
+        return np.hypot(W[:, 0], W[:, 1])
 
     def table(self) -> str:
         rows = ["| parameter | value | std error |", "|---|---|---|"]
@@ -102,21 +163,15 @@ class FEEFit:
         return "\n".join(rows)
 
 
-def _arrays(geom, mask):
-    m = np.asarray(mask, bool) & np.isfinite(geom.fx) & np.isfinite(geom.fz)
-    return (np.ascontiguousarray(geom.depth[m]), np.ascontiguousarray(geom.rake[m]),
-            np.ascontiguousarray(geom.swept_volume[m]), geom.force[m])
-
-
-def fit_fee(geom, mask, bounds=BOUNDS, fixed: dict | None = None, starts: int = 16,
-            refine: int = 3, seed: int = 0) -> FEEFit:
-    """Fit Psi = (phi, delta, c, gamma) to the measured force magnitude on
-    the samples ``mask`` (see module docstring); ``fixed`` holds some of
-    them (name -> value in SI), e.g. ``{"delta": ...}``: from the magnitude
-    alone phi and delta trade off against each other (their correlation is
-    close to -1), so one of them must come from elsewhere."""
+def fit_fee(geom, mask=None, bounds=BOUNDS, fixed: dict | None = None, starts: int = 16,
+            refine: int = 3, seed: int = 0, moment_arm: float | None = MOMENT_ARM) -> FEEFit:
+    """Fit Psi = (phi, delta, c, gamma) to the measured tip wrench on the
+    samples ``mask`` (default: :func:`default_mask`; see module docstring);
+    ``fixed`` holds some of them (name -> value in SI); ``moment_arm`` [m]
+    divides the moment residuals (None: fit the force components only)."""
     t0 = time.perf_counter()
-    d, rho, vs, f_meas = _arrays(geom, mask)
+    mask = default_mask(geom) if mask is None else mask
+    (d, rho, vs, al, vx, vz, pw), W_meas = _arrays(geom, mask)
     fixed = dict(fixed or {})
     unknown = [k for k in fixed if k not in NAMES]
     if unknown:
@@ -128,19 +183,23 @@ def fit_fee(geom, mask, bounds=BOUNDS, fixed: dict | None = None, starts: int = 
                          "parameters")
     w = geom.width
     lo, hi = (bounds[0] / _SCALE)[free], (bounds[1] / _SCALE)[free]
-    scale_f = max(float(np.median(np.abs(f_meas))), 1.0)
+    weights = np.array([1.0, 1.0, 0.0 if moment_arm is None else 1.0 / moment_arm])
+    scale_f = max(float(np.median(np.hypot(W_meas[:, 0], W_meas[:, 1]))), 1.0)
 
     def full(u):
         p = base.copy()
         p[free] = u * _SCALE[free]
         return p
 
+    def model(u):
+        return fee_wrench_jacobian(d, w, rho, vs, al, vx, vz, pw, *full(u))
+
     def res(u):
-        return (fee_forces(d, w, rho, vs, *full(u)) - f_meas) / scale_f
+        return ((model(u)[0] - W_meas) * weights).ravel() / scale_f
 
     def jac(u):
-        _, J = fee_forces_jacobian(d, w, rho, vs, *full(u))
-        return J[:, free] * _SCALE[free] / scale_f
+        J = model(u)[1] * weights[None, :, None]
+        return J.reshape(-1, 4)[:, free] * _SCALE[free] / scale_f
 
     pts = qmc.scale(qmc.LatinHypercube(d=len(free), seed=seed).random(starts), lo, hi)
     cost = np.array([np.sum(res(u) ** 2) for u in pts])
@@ -152,8 +211,8 @@ def fit_fee(geom, mask, bounds=BOUNDS, fixed: dict | None = None, starts: int = 
             best = sol
     p = full(best.x)
     r = best.fun * scale_f
-    J = jac(best.x) * scale_f / _SCALE[free]      # dF/dPsi in SI, free parameters
-    s2 = float(r @ r) / max(d.size - len(free), 1)
+    J = jac(best.x) * scale_f / _SCALE[free]      # d residual / dPsi in SI, free parameters
+    s2 = float(r @ r) / max(r.size - len(free), 1)
     std = np.zeros(4)
     corr = np.full((4, 4), np.nan)
     try:
@@ -163,7 +222,8 @@ def fit_fee(geom, mask, bounds=BOUNDS, fixed: dict | None = None, starts: int = 
         corr[np.ix_(free, free)] = cov / np.outer(sf, sf)
     except np.linalg.LinAlgError:
         std[free] = np.inf
-    return FEEFit(p, std, corr, float(np.sqrt(np.mean(r ** 2))), int(d.size),
+    rf = r.reshape(-1, 3)[:, :2]
+    return FEEFit(p, std, corr, float(np.sqrt(np.mean(rf ** 2))), int(d.size),
                   time.perf_counter() - t0, starts)
 
 
@@ -210,3 +270,42 @@ def fit_empirical(geom, mask) -> EmpiricalFit:
         fit.coef[k] = c
     fit.seconds = time.perf_counter() - t0
     return fit
+
+
+@dataclass
+class Prediction:
+    """One step of :func:`cross_validate`: the dig predicted, mean absolute
+    error of the tip force magnitude [N] of each model, the dig's peak."""
+    dig: str
+    samples: int
+    mae_analytical: float
+    mae_empirical: float
+    peak: float
+    fit: FEEFit
+
+
+def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
+                   seed: int = 0) -> list[Prediction]:
+    """The protocol of Luengo, Singh and Cannon: walk through the digs in
+    order; before each dig (from the second on) fit both models on the last
+    ``window`` usable samples (:func:`default_mask`) seen so far, then predict
+    that whole dig. ``digs``: name -> DigGeometry, in the order dug. Error:
+    mean absolute difference of the tip force magnitude (as the payload-free
+    inverse statics reads it) over the dig's usable samples."""
+    names = list(digs)
+    out = []
+    for k in range(1, len(names)):
+        seen = DigGeometry.concat([digs[n] for n in names[:k]])
+        use = np.flatnonzero(default_mask(seen))[-window:]
+        train = np.zeros(len(seen.t), bool)
+        train[use] = True
+        fee = fit_fee(seen, train, fixed=fixed, seed=seed)
+        emp = fit_empirical(seen, train)
+        g = digs[names[k]]
+        m = default_mask(g) & np.isfinite(g.fx) & np.isfinite(g.fz)
+        f = g.force[m]
+        out.append(Prediction(names[k], int(m.sum()),
+                              float(np.mean(np.abs(fee.predict(g, m) - f))),
+                              float(np.mean(np.abs(emp.predict_force(g, m) - f))),
+                              float(np.max(f)), fee))
+    return out

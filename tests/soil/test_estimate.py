@@ -1,6 +1,7 @@
-"""Soil estimation: exact partial derivatives, parameter recovery on forces
-the model generated (5 % noise), the phi-delta trade-off, the empirical
-regression, and the dig geometry against the fee_soil component."""
+"""Soil estimation: exact partial derivatives, recovery of all four soil
+parameters from wrenches the model generated (5 % noise), the payload term
+against the linkage's statics, the empirical regression, and the dig
+geometry against the fee_soil component."""
 import copy
 import math
 
@@ -10,60 +11,91 @@ import pytest
 import hydrasim
 from hydrasim import compare
 from hydrasim.fielddata import read_log
+from hydrasim.mechanics import statics as S
 from hydrasim.soil import estimate as E
-from hydrasim.soil.dig import Machine, from_log, swept_volume
+from hydrasim.soil.dig import DigGeometry, Machine, from_log, swept_volume
 from tests.conftest import ROOT
 
 TRUE = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
 
 
 @pytest.fixture(scope="module")
-def dig():
-    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
-    return from_log(Machine.from_circuit(c), read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
+def machine():
+    return Machine.from_circuit(hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml"))
+
+
+@pytest.fixture(scope="module")
+def dig(machine):
+    return from_log(machine, read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
 
 
 def _synthetic(g, seed):
-    """The dig's geometry with FEE forces of TRUE plus 5 % noise."""
-    F = E.fee_forces(g.depth, g.width, g.rake, g.swept_volume, *TRUE)
-    noise = 1 + 0.05 * np.random.default_rng(seed).standard_normal(len(F))
-    ang = np.nan_to_num(np.arctan2(g.fz, g.fx))
+    """The dig's geometry with the model's wrench at TRUE plus noise of 5 %
+    of the force magnitude on each component (and 5 % on the moment)."""
+    W = E.model_wrench(g, TRUE)
+    rng = np.random.default_rng(seed)
+    F = np.hypot(W[:, 0], W[:, 1])
     s = copy.copy(g)
-    s.fx, s.fz = F * noise * np.cos(ang), F * noise * np.sin(ang)
+    s.fx = W[:, 0] + 0.05 * F * rng.standard_normal(len(F))
+    s.fz = W[:, 1] + 0.05 * F * rng.standard_normal(len(F))
+    s.moment = W[:, 2] * (1 + 0.05 * rng.standard_normal(len(F)))
     return s
 
 
 def _window(g, n=300):
     m = np.zeros(len(g.t), bool)
-    m[np.flatnonzero(g.in_soil())[:n]] = True
+    m[np.flatnonzero(E.default_mask(g))[:n]] = True
     return m
 
 
 def test_partials_at_the_least_force_angle_equal_finite_differences(dig):
-    m = dig.in_soil()
-    d, rho, vs = dig.depth[m][::25], dig.rake[m][::25], dig.swept_volume[m][::25]
-    _, J = E.fee_forces_jacobian(d, dig.width, rho, vs, *TRUE)
+    m = E.default_mask(dig) & (np.arange(len(dig.t)) % 25 == 0)      # a thinned subset
+    geo = E._geometry(dig, m)
+    _, J = E.fee_wrench_jacobian(geo[0], dig.width, *geo[1:], *TRUE)
     for k, h in enumerate((1e-5, 1e-5, 1.0, 1e-2)):
         up, dn = TRUE.copy(), TRUE.copy()
         up[k] += h
         dn[k] -= h
-        fd = (E.fee_forces(d, dig.width, rho, vs, *up) - E.fee_forces(d, dig.width, rho, vs, *dn)) / (2 * h)
-        np.testing.assert_allclose(J[:, k], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+        fd = (E.model_wrench(dig, up, m) - E.model_wrench(dig, dn, m)) / (2 * h)
+        np.testing.assert_allclose(J[:, :, k], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+
+
+def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
+    """What 1 kg in the bucket adds to the inverse statics, checked at a few
+    poses against the linkage's own statics with a payload of 900 kg."""
+    log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    q = np.column_stack([log.column(f"{j}.angle") for j in ("boom", "arm", "bucket")])
+    F = np.array([1e5, -4e4, 6e4])
+    for k in (100, 400, 700):
+        with_soil = S.solve(machine.linkage, q[k], F, 900.0).wrench
+        without = S.solve(machine.linkage, q[k], F, 0.0).wrench
+        np.testing.assert_allclose(without - with_soil, -900.0 * dig.payload_wrench[k],
+                                   rtol=1e-9, atol=1e-6)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_recovers_phi_cohesion_unit_mass_with_delta_given(dig, seed):
-    fit = E.fit_fee(_synthetic(dig, seed), _window(dig), fixed={"delta": TRUE[1]}, seed=seed)
+def test_recovers_all_four_soil_parameters(dig, seed):
+    """The issue's test: phi, delta, c, gamma within 10 % from 300 samples."""
+    fit = E.fit_fee(_synthetic(dig, seed), _window(dig), seed=seed)
     err = np.abs(fit.values - TRUE) / TRUE
-    assert err[[0, 2, 3]].max() < 0.10, err
-    assert np.all(np.abs(fit.values - TRUE)[[0, 2, 3]] < 4 * fit.std[[0, 2, 3]])
+    assert err.max() < 0.10, err
+    assert np.all(np.abs(fit.values - TRUE) < 4 * fit.std)
+    assert fit.n == 300
+
+
+def test_held_parameters_stay_put(dig):
+    fit = E.fit_fee(_synthetic(dig, 0), _window(dig), fixed={"delta": TRUE[1]})
     assert fit.values[1] == TRUE[1] and fit.std[1] == 0.0
+    free = [0, 2, 3]
+    assert np.all(np.abs(fit.values - TRUE)[free] < 4 * fit.std[free])
+    with pytest.raises(ValueError, match="unknown soil parameter"):
+        E.fit_fee(dig, fixed={"friction": 0.3})
 
 
-def test_force_magnitude_alone_cannot_separate_phi_and_delta(dig):
-    """The identifiability diagnostic a user sees: the fit reports the trade-off."""
-    fit = E.fit_fee(_synthetic(dig, 0), _window(dig))
-    assert fit.correlation[0, 1] < -0.95
+def test_digs_concatenate(dig):
+    both = DigGeometry.concat([dig, dig])
+    assert len(both.t) == 2 * len(dig.t) and np.all(np.diff(both.t) > 0)
+    np.testing.assert_array_equal(both.payload_wrench[len(dig.t):], dig.payload_wrench)
 
 
 def test_empirical_model_recovers_linear_coefficients(dig):

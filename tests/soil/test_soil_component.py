@@ -1,5 +1,6 @@
 """The soil component: its compiled FEE agrees with the documented model,
-and on a real dig it resists the tip's motion with that force."""
+and on a real dig it resists the tip's motion with that force, turned by
+delta towards the ground, and loads the bucket with the soil it holds."""
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 import hydrasim
 from hydrasim import compare
-from hydrasim.components.soil import fee_resistance
+from hydrasim.components.soil import fee_resistance, force_direction
 from hydrasim.fielddata import read_log
 from hydrasim.soil import FEE
 from tests.conftest import ROOT
@@ -19,9 +20,9 @@ def test_compiled_least_force_equals_the_reference_model():
         phi, delta = math.radians(rng.uniform(20, 40)), math.radians(rng.uniform(0, 25))
         c, gam = rng.uniform(0, 20e3), rng.uniform(1400, 2000)
         d, w, rho = rng.uniform(0.05, 1.2), rng.uniform(0.5, 1.5), math.radians(rng.uniform(30, 90))
-        vs = rng.uniform(0, 1.0)
-        ref, _ = FEE(phi, delta, c, gam).resistance(d, w, rho, vs)
-        got = fee_resistance(d, w, rho, phi, delta, c, gam, vs)
+        vs, alpha, ca = rng.uniform(0, 1.0), math.radians(rng.uniform(-15, 15)), rng.uniform(0, 5e3)
+        ref, _ = FEE(phi, delta, c, gam, ca).resistance(d, w, rho, vs, alpha)
+        got = fee_resistance(d, w, rho, phi, delta, c, gam, vs, alpha, ca)
         assert got == pytest.approx(ref, rel=1e-6)
 
 
@@ -34,8 +35,12 @@ def test_soil_resists_the_dig():
     vx, vz = r["att.tip_vx"], r["att.tip_vz"]
     inside = r["soil.depth"] > 0.05
     assert inside.sum() > 100                               # the bucket does dig
-    # opposes the motion ...
-    assert np.all(fx[inside] * vx[inside] + fz[inside] * vz[inside] <= 0)
+    # opposes the motion, at delta from it, turned towards the ground ...
+    v, f = np.hypot(vx, vz), np.hypot(fx, fz)
+    moving = inside & (v > 0.2)
+    cos_dev = -(fx * vx + fz * vz)[moving] / (f * v)[moving]
+    np.testing.assert_allclose(cos_dev, math.cos(soil["delta"]), rtol=1e-9)
+    assert np.all((vx * fz - vz * fx)[moving] > 0)          # clockwise from -v
     # ... with the FEE force at the depth and rake it reports
     for k in np.flatnonzero(inside)[::40]:
         ref = fee_resistance(r["soil.depth"][k], soil["width"], r["soil.rake"][k], soil["phi"],
@@ -45,8 +50,56 @@ def test_soil_resists_the_dig():
         sp = math.sqrt(vx[k] ** 2 + vz[k] ** 2 + 0.02 ** 2)
         assert math.hypot(fx[k], fz[k]) == pytest.approx(ref * math.hypot(vx[k], vz[k]) / sp,
                                                          rel=1e-9)
+        ex, ez = force_direction(vx[k], vz[k], soil["delta"], 0.02)
+        assert (fx[k], fz[k]) == pytest.approx((ref * ex, ref * ez), rel=1e-9, abs=1e-9)
     # and the swept volume grows while digging, capped by the bucket
-    assert 0.05 < r["soil.swept_volume"][-1] <= soil["capacity"] * 1.001
+    # (the fill factor's corner is rounded over 2 % of the capacity: smooth_clip width 0.02)
+    assert 0.05 < r["soil.swept_volume"][-1] <= soil["capacity"] * 1.02
+    # the bucket carries what it swept
+    held = np.clip(r["soil.swept_volume"], 0.0, soil["capacity"])
+    np.testing.assert_allclose(r["soil.payload"], soil["density"] * held, rtol=1e-12)
     # the arm's dig pressure now follows the log far better than without soil
     m = {x.channel: x for x in cmp.metrics if x.phase == "all"}
     assert m["arm_cyl.p_cap"].r > 0.8
+
+
+@pytest.fixture(scope="module")
+def simulated_digs():
+    out = {}
+    for name in ("dig_surface", "dig_1m", "dig_2m"):
+        c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+        out[name] = (c, compare.compare(c, read_log(ROOT / "data" / "excavator-field"
+                                                    / f"{name}.csv")).result)
+    return out
+
+
+@pytest.mark.parametrize("name", ["dig_surface", "dig_1m", "dig_2m"])
+def test_simulated_digs_stay_in_a_physical_range(simulated_digs, name):
+    """The issue: peak tip forces of tens to about 150 kN (here: 20-180 kN,
+    'about' read as +20 %), cylinder pressures below the relief settings
+    except where a relief valve passes oil."""
+    c, r = simulated_digs[name]
+    assert 20e3 < r["soil.force"].max() < 180e3
+    for j in ("boom", "arm", "bucket"):
+        for side, port in (("A", "p_cap"), ("B", "p_rod")):
+            name = f"{j}_cyl_relief_{side}"
+            relief = c.component(name)
+            dp = r[f"{name}.P.p"] - r[f"{name}.T.p"]         # the relief sees p_P - p_T
+            over = dp > relief["cracking_pressure"] + 1e3
+            assert np.all(r[f"{name}.q"][over] > 0)
+            assert r[f"{j}_cyl.{port}"].max() < relief["cracking_pressure"] + 1e6
+
+
+def test_the_terrain_after_a_dig_is_cut_along_the_tip_path(simulated_digs):
+    from hydrasim.soil.dig import set_terrain, terrain_after
+    from hydrasim.soil.terrain import Terrain
+    c, r = simulated_digs["dig_1m"]
+    soil = c.component("soil")
+    before = Terrain(soil["terrain_x"], soil["terrain_z"])
+    after = terrain_after(r, before)
+    assert before.removed_area(after) > 0.5                  # a trench of more than 0.5 m^2
+    again = terrain_after(r, after)                          # the same pass cuts nothing more
+    assert after.removed_area(again) < 1e-9
+    assert np.all(after.height(r["att.tip_x"]) <= r["att.tip_z"] + 1e-9)
+    set_terrain(c, after)
+    np.testing.assert_array_equal(c.component("soil")["terrain_x"], after.x)
