@@ -57,17 +57,6 @@ V_EPS = 0.02                                  # m/s: as the fee_soil component
 
 
 @njit(cache=True)
-def fee_forces(d, w, rho, vs, phi, delta, c, gam, alpha):
-    """Least FEE force [N] per sample (0 where the tip is not in the soil)."""
-    n = d.shape[0]
-    out = np.zeros(n)
-    for k in range(n):
-        if d[k] > 0.0:
-            out[k] = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k], alpha[k])[0]
-    return out
-
-
-@njit(cache=True)
 def fee_wrench_jacobian(d, w, rho, vs, alpha, vx, vz, pw, phi, delta, c, gam):
     """Model wrench (n, 3) as the payload-free inverse statics reads it, and
     its partials (n, 3, 4) with respect to Psi (see module docstring)."""
