@@ -124,8 +124,14 @@ def test_interrupt_in_process_keeps_partial_result():
             sent.append(t)
             os.kill(os.getpid(), signal.SIGINT)
     sent = []
-    with pytest.raises(Interrupted) as e:
-        hydrasim.simulate(c, progress=progress)
+    # a test run started with SIGINT ignored (e.g. `(pytest &)` in a script) would never see
+    # the signal: install Python's own handler for the test, as an interactive run has it
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(Interrupted) as e:
+            hydrasim.simulate(c, progress=progress)
+    finally:
+        signal.signal(signal.SIGINT, old)
     part = e.value.partial
     assert part is not None and sent[0] - 1e-3 <= part.t[-1] < 10000     # 1 ms output grid
     assert np.all(np.diff(part.t) > 0)
@@ -138,8 +144,11 @@ def test_ctrl_c_on_the_command_line_writes_partial_results_and_exits_cleanly(tmp
     src = tmp_path / "long.yaml"
     src.write_text(LONG_RUN)
     out = tmp_path / "long.csv"
+    # the child gets the default SIGINT disposition even when this test run ignores SIGINT
+    # (background jobs do), as a user's terminal gives it
     p = subprocess.Popen([sys.executable, "-m", "hydrasim.cli", "simulate", str(src), "-o",
-                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = b""
     deadline = time.time() + 240
     while b"simulated" not in seen and time.time() < deadline and p.poll() is None:
