@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydrasim.assembly import assemble
-from hydrasim.errors import HydrasimError
+from hydrasim.errors import HydrasimError, suggest
 
 
 @dataclass
@@ -89,8 +89,10 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
         if not np.isscalar(v):
             raise HydrasimError(f"input {ref!r} is a table, not a scalar parameter")
     for name in outputs:
-        if name not in result:
-            result[name]                      # raises the error with suggestions
+        if name not in result._index:
+            hint = suggest(name, list(result._index), n=5)
+            raise HydrasimError(f"output {name!r} is not a trace of this circuit"
+                                + (f"; {hint}" if hint else ""))
     # Jacobians of the residual
     hy, hyp = _step(op.y, scale), _step(op.yp, scale / 1e-3)
     Fy, Fyp = np.zeros((n, n)), np.zeros((n, n))
@@ -104,11 +106,13 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
     m = len(inputs)
     Fu = np.zeros((n, m))
     du = np.zeros(m)
+    shifted = []                              # the models at u +- du, for F_u and D
     for k, ref in enumerate(inputs):
         comp, _, name = ref.partition(".")
         u0 = float(circuit.component(comp).values[name])
         du[k] = (input_steps or {}).get(ref, 1e-6 * max(abs(u0), 1.0))
         up, dn = _with_param(circuit, ref, u0 + du[k]), _with_param(circuit, ref, u0 - du[k])
+        shifted.append((up, dn))
         Fu[:, k] = (_residual(up, op) - _residual(dn, op)) / (2 * du[k])
     diff = np.flatnonzero(np.abs(Fyp).max(axis=0) > 0)
     alg = np.setdiff1d(np.arange(n), diff)
@@ -122,13 +126,11 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
     A, B = S[:nd, :nd], S[:nd, nd:]
     Zx, Zu = S[nd:, :nd], S[nd:, nd:]
     # outputs along consistent directions
-    w_index = {k: v for k, v in result._index.items()}
-
     def observe(y, yp, mdl=model):
         w = mdl.observe(np.array([op.t]), y[None, :], yp[None, :])[0]
         out = np.empty(len(outputs))
         for i, name in enumerate(outputs):
-            kind, col = w_index[name]
+            kind, col = result._index[name]
             out[i] = w[col] if kind == "w" else y[col]
         return out
 
@@ -145,13 +147,10 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
         e[j] = h
         dy, dyp = direction(e, Zx @ e, A @ e)
         C[:, j] = (observe(op.y + dy, op.yp + dyp) - observe(op.y - dy, op.yp - dyp)) / (2 * h)
-    for k, ref in enumerate(inputs):
-        comp, _, name = ref.partition(".")
-        u0 = float(circuit.component(comp).values[name])
+    for k, (up, dn) in enumerate(shifted):
         e = np.zeros(m)
         e[k] = du[k]
         dy, dyp = direction(np.zeros(nd), Zu @ e, B @ e)
-        up, dn = _with_param(circuit, ref, u0 + du[k]), _with_param(circuit, ref, u0 - du[k])
         D[:, k] = (observe(op.y + dy, op.yp + dyp, up) - observe(op.y - dy, op.yp - dyp, dn)) \
             / (2 * du[k])
     states = [signal_name(model.state_names[i]) for i in diff]

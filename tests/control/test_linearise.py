@@ -64,3 +64,11 @@ def test_small_step_matches_the_nonlinear_model(rest):
         dev = r[name] - r[name][0]
         nrmse = np.sqrt(np.mean((lin[i] - dev) ** 2)) / np.ptp(dev)
         assert nrmse < 0.02, (name, nrmse)
+
+
+def test_unknown_inputs_and_outputs_are_named(rest):
+    from hydrasim.errors import HydrasimError
+    with pytest.raises(HydrasimError, match="'cyl.p_A' is not a trace.*cyl.p_cap"):
+        linearise(rest, 0.0, ["push.force"], ["cyl.p_A"])
+    with pytest.raises(HydrasimError, match="'push.thrust': expected 'component.parameter'"):
+        linearise(rest, 0.0, ["push.thrust"], ["cyl.x"])

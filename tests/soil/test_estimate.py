@@ -61,8 +61,9 @@ def test_partials_at_the_least_force_angle_equal_finite_differences(dig):
 
 
 def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
-    """What 1 kg in the bucket adds to the inverse statics, checked at a few
-    poses against the linkage's own statics with a payload of 900 kg."""
+    """What 1 kg in the bucket adds to the inverse statics: its weight, held
+    at the tip (independent: (0, g) N/kg), and linear in the payload (the
+    linkage's own statics with 900 kg at a few poses)."""
     log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
     q = np.column_stack([log.column(f"{j}.angle") for j in ("boom", "arm", "bucket")])
     F = np.array([1e5, -4e4, 6e4])
@@ -71,6 +72,7 @@ def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
         without = S.solve(machine.linkage, q[k], F, 0.0).wrench
         np.testing.assert_allclose(without - with_soil, -900.0 * dig.payload_wrench[k],
                                    rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(dig.payload_wrench[k, :2], [0.0, 9.81], atol=1e-9)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
