@@ -406,15 +406,9 @@ def _result(model: Model, ts, ys, yps, stats, st, t_end) -> Result:
     t = np.concatenate(ts)
     y = np.vstack(ys)
     yp = np.vstack(yps)
-    index: dict[str, tuple[str, int]] = {}
-    units: dict[str, str] = {}
-    for name, (j, unit) in model.outputs.items():
-        index[name] = ("w", j)
-        units[name] = unit
-    for j, name in enumerate(model.state_names):
-        key = name if name not in index else f"state:{name}"
-        index[key] = ("y", j)
-        units[key] = model.state_units[j]
+    index = model.trace_index()
+    units = {name: (model.outputs[name][1] if kind == "w" else model.state_units[j])
+             for name, (kind, j) in index.items()}
     circ = model.circuit
     prov = {"hydrasim": hydrasim.__version__, "date": now_iso(), "circuit": circ.source or circ.name}
     if circ.source_lines:

@@ -75,6 +75,14 @@ class Model:
         """F(t, y, y') into res (the IDA callback)."""
         dispatch.residual(t, y, yp, res, self._w, *self.arrays)
 
+    def trace_index(self) -> dict[str, tuple[str, int]]:
+        """Trace name -> ("w", output column) or ("y", state index); a state
+        that shares an output's name is called ``state:<name>``."""
+        index: dict[str, tuple[str, int]] = {name: ("w", j) for name, (j, _) in self.outputs.items()}
+        for j, name in enumerate(self.state_names):
+            index[name if name not in index else f"state:{name}"] = ("y", j)
+        return index
+
     def observe(self, ts, ys, yps) -> np.ndarray:
         return dispatch.observe(np.ascontiguousarray(ts, float), np.ascontiguousarray(ys, float),
                                 np.ascontiguousarray(yps, float), self.nw, *self.arrays)

@@ -75,10 +75,17 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
     names); states named as the model's differential states, every name
     with ':' for '.' (:func:`signal_name`). See the module docstring for the
     method."""
+    return linearise_model(result.model, OperatingPoint.from_result(result, t), inputs, outputs,
+                           input_steps=input_steps)
+
+
+def linearise_model(model, op: OperatingPoint, inputs: list[str], outputs: list[str], *,
+                    input_steps: dict | None = None):
+    """:func:`linearise` of an assembled ``model`` at the operating point
+    ``op`` (consistent states and derivatives of that model)."""
     import control
-    model = result.model
     circuit = model.circuit
-    op = OperatingPoint.from_result(result, t)
+    index = model.trace_index()
     n = model.n
     scale = np.asarray(model.atol_scale, float)
     for ref in inputs:
@@ -89,8 +96,8 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
         if not np.isscalar(v):
             raise HydrasimError(f"input {ref!r} is a table, not a scalar parameter")
     for name in outputs:
-        if name not in result._index:
-            hint = suggest(name, list(result._index), n=5)
+        if name not in index:
+            hint = suggest(name, list(index), n=5)
             raise HydrasimError(f"output {name!r} is not a trace of this circuit"
                                 + (f"; {hint}" if hint else ""))
     # Jacobians of the residual
@@ -130,7 +137,7 @@ def linearise(result, t: float, inputs: list[str], outputs: list[str], *,
         w = mdl.observe(np.array([op.t]), y[None, :], yp[None, :])[0]
         out = np.empty(len(outputs))
         for i, name in enumerate(outputs):
-            kind, col = result._index[name]
+            kind, col = index[name]
             out[i] = w[col] if kind == "w" else y[col]
         return out
 
