@@ -111,6 +111,9 @@ class LoopReport:
     step: StepMetrics
     t: np.ndarray = field(repr=False)
     y: np.ndarray = field(repr=False)     # unit step response of T
+    #: right-half-plane modes of the plant that the loop does not move (the
+    #: loop is called stable without them; they drift whatever the gains)
+    drift_modes: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def summary(self) -> str:
         m, s = self.margins, self.step
@@ -118,7 +121,9 @@ class LoopReport:
                 f"PM {m.phase_margin_deg:.1f} deg at {m.w_gain_crossover:.4g} rad/s, "
                 f"Ms {m.sensitivity_peak:.2f}, bandwidth {self.bandwidth / (2 * math.pi):.3g} Hz; "
                 f"step: rise {s.rise_time * 1e3:.1f} ms, overshoot {s.overshoot_pct:.1f} %, "
-                f"settling {s.settling_time * 1e3:.1f} ms")
+                f"settling {s.settling_time * 1e3:.1f} ms"
+                + (f"; the plant drifts outside the loop (modes {', '.join(f'{e.real:.3g}' for e in self.drift_modes)} 1/s)"
+                   if self.drift_modes.size else ""))
 
 
 def step_metrics(t, y, t_step: float, y0: float, y1: float, band: float = 0.02) -> StepMetrics:
@@ -178,6 +183,7 @@ class _Plant:
         self.eval = lambda w: np.array([c @ np.linalg.solve(1j * wk * eye - a, b) + d
                                         for wk in np.atleast_1d(w)])
         self.p = self.eval(self.w)
+        self.open_eigs = np.linalg.eigvals(a)
 
 
 def _margins(plant: _Plant, gains: PIDGains) -> Margins:
@@ -215,9 +221,24 @@ def _closed_loop(plant: _Plant, gains: PIDGains):
     return control.feedback(control.series(gains.ss(), plant.sys), 1)
 
 
-def _stable(sys) -> bool:
-    ev = np.linalg.eigvals(sys.A)
-    return bool(ev.real.max() <= 1e-9 * max(1.0, np.abs(ev).max()))
+def _unstable(cl, plant: _Plant) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-loop eigenvalues in the right half plane, split into those
+    the loop creates or keeps (the loop is unstable) and the plant's own
+    drift modes that the feedback does not move (within 0.1 %: modes the
+    loop neither sees nor drives, e.g. a neighbouring actuator's slow creep
+    under load)."""
+    ev = np.linalg.eigvals(cl.A)
+    tol = 1e-9 * max(1.0, np.abs(ev).max())
+    bad = ev[ev.real > tol]
+    if bad.size == 0:
+        return bad, bad
+    own = plant.open_eigs
+    drift = np.array([abs(own - e).min() <= 1e-3 * abs(e) + tol for e in bad])
+    return bad[~drift], bad[drift]
+
+
+def _stable(cl, plant: _Plant) -> bool:
+    return _unstable(cl, plant)[0].size == 0
 
 
 def _horizon(plant: _Plant, gains: PIDGains) -> float:
@@ -252,11 +273,11 @@ def analyse(plant, gains: PIDGains, t_end: float | None = None) -> LoopReport:
     (default 30 / gain-crossover frequency)."""
     plant = plant if isinstance(plant, _Plant) else _Plant(getattr(plant, "plant", plant))
     cl = _closed_loop(plant, gains)
-    stable = _stable(cl)
+    unstable, drift = _unstable(cl, plant)
     t_end = t_end or _horizon(plant, gains)
     t, y = _step(cl, t_end)
-    return LoopReport(gains, stable, _margins(plant, gains), _bandwidth(plant, gains),
-                      step_metrics(t, y, 0.0, 0.0, 1.0), t, y)
+    return LoopReport(gains, unstable.size == 0, _margins(plant, gains), _bandwidth(plant, gains),
+                      step_metrics(t, y, 0.0, 0.0, 1.0), t, y, drift)
 
 
 def ultimate_gain(plant) -> tuple[float, float]:
@@ -390,7 +411,7 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
         total, short = 0.0, 0.0
         for p in plants:
             cl = _closed_loop(p, g)
-            if not _stable(cl):
+            if not _stable(cl, p):
                 return 1e6
             y = np.asarray(control.step_response(cl, T=t).outputs).reshape(-1)
             e = 1.0 - y

@@ -3,6 +3,8 @@ say (issue 7)."""
 import importlib.util
 
 
+import pytest
+
 from tests.conftest import ROOT
 
 
@@ -32,3 +34,21 @@ def test_servo_position_tuning_meets_its_specs_in_nonlinear_simulation(tmp_path,
     for png in ("bode.png", "steps.png"):
         assert (tmp_path / png).stat().st_size > 20_000
     assert "| after |" in capsys.readouterr().out
+
+
+def test_arm_loop_schedule_across_the_stroke(tmp_path):
+    gm = 10.0
+    out = example("arm_loop_across_stroke").main(["-o", str(tmp_path), "--points", "3",
+                                                  "--gm", str(gm)])
+    rows = out["rows"]
+    assert len(rows) == 3 and rows[0]["x"] < rows[1]["x"] < rows[2]["x"]
+    for r in rows:
+        # the arm's oil column on the linkage inertia: a few hertz on a 20 t machine
+        assert 1.0 < r["f"] < 10.0 and 0.0 < r["zeta"] < 0.35
+        # the scheduled gain leaves the stated margin on its own plant; the fixed
+        # (smallest) gain leaves at least that everywhere
+        assert r["scheduled"].stable and r["fixed"].stable
+        assert r["scheduled"].margins.gain_margin_db == pytest.approx(gm, abs=0.05)
+        assert r["fixed"].margins.gain_margin_db >= gm - 0.05
+    assert out["fixed"] == min(r["kp"] for r in rows)
+    assert (tmp_path / "arm_loop.png").stat().st_size > 20_000

@@ -137,3 +137,17 @@ def test_opened_loop_closes_to_the_linearised_circuit(servo):
 def test_open_loop_names_the_controllers(servo):
     with pytest.raises(HydrasimError, match="not a pid controller.*controllers: pid"):
         open_loop(servo, 0.9, "pidd")
+
+
+def test_a_drift_mode_outside_the_loop_is_reported_not_called_a_loop_instability():
+    # a loop plant 1/(s (s+1) (s+2)) beside a creeping mode (+0.01 1/s) that
+    # the loop neither drives nor sees
+    p = ss([1], [1, 3, 2, 0])
+    a = np.block([[p.A, np.zeros((3, 1))], [np.zeros((1, 3)), np.array([[0.01]])]])
+    both = control.ss(a, np.vstack([p.B, [[0.0]]]), np.hstack([p.C, [[0.0]]]), p.D)
+    rep = analyse(both, PIDGains(1.0), t_end=30.0)
+    assert rep.stable and rep.drift_modes == pytest.approx([0.01])
+    assert "drifts outside the loop" in rep.summary()
+    # beyond the ultimate gain (6) the loop itself is unstable
+    assert not analyse(both, PIDGains(7.0), t_end=30.0).stable
+    assert analyse(p, PIDGains(5.9), t_end=30.0).stable
