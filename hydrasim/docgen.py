@@ -16,7 +16,7 @@ FAMILY = {
     "boundaries": "Boundaries", "pumps": "Pumps and motors", "valves": "Valves",
     "cylinders": "Cylinders", "lines": "Volumes and hoses", "loads": "Mechanical loads",
     "control": "Control and signal blocks", "sources": "Signal sources", "sensors": "Sensors",
-    "linkages": "Excavator linkage", "soil": "Soil",
+    "linkages": "Excavator linkage", "soil": "Soil", "autodig": "Digging control",
 }
 
 

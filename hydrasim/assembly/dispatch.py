@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hydrasim.components.autodig import autodig_kernel
 from hydrasim.components.boundaries import (flow_source_kernel, plug_kernel,
                                            pressure_source_kernel, tank_kernel)
 from hydrasim.components.control import gain_kernel, integrator_kernel, pid_kernel, sum_kernel
@@ -38,6 +39,7 @@ KERNELS = (
     sensor_kernel,
     constant_kernel, step_kernel, ramp_kernel, sine_kernel, chirp_kernel, table_kernel,
     plug_kernel, pulse_kernel, linkage_pose_kernel, linkage_dynamics_kernel, soil_kernel,
+    autodig_kernel,
 )
 
 
@@ -128,6 +130,8 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec):
             linkage_dynamics_kernel(t, y, yp, res, w, p, i)
         elif c == 32:
             soil_kernel(t, y, yp, res, w, p, i)
+        elif c == 33:
+            autodig_kernel(t, y, yp, res, w, p, i)
         if record:
             for m in range(rptr[k], rptr[k + 1]):
                 rec[m] = w[rslot[m]] - rec[m]

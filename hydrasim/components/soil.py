@@ -88,6 +88,24 @@ def terrain_slope(tx, tz, x):
     return min(max(a, -SLOPE_MAX), SLOPE_MAX)
 
 
+INCLUSION_EDGE = 0.02    # m: width of the smoothed edge of a hard inclusion
+
+
+@njit(cache=True)
+def _window(v, lo, hi):
+    e = INCLUSION_EDGE
+    a = min(max(-(v - lo) / e, -50.0), 50.0)
+    b = min(max((v - hi) / e, -50.0), 50.0)
+    return 1.0 / ((1.0 + math.exp(a)) * (1.0 + math.exp(b)))
+
+
+@njit(cache=True)
+def inclusion(x, z, x0, x1, z0, z1):
+    """1 inside the box x0 < x < x1, z0 < z < z1, 0 outside, logistic edges
+    of INCLUSION_EDGE."""
+    return _window(x, x0, x1) * _window(z, z0, z1)
+
+
 @njit(cache=True)
 def soil_kernel(t, y, yp, res, w, P, I):
     x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
@@ -106,6 +124,10 @@ def soil_kernel(t, y, yp, res, w, P, I):
     f = 0.0
     if depth > 0.0:
         f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, v_held, alpha, ca)
+        k_inc = P[10 + 2 * n]
+        if k_inc != 1.0:                  # a harder patch: F times k inside the box
+            f *= 1.0 + (k_inc - 1.0) * inclusion(x, z, P[11 + 2 * n], P[12 + 2 * n],
+                                                  P[13 + 2 * n], P[14 + 2 * n])
     ex, ez = force_direction(vx, vz, delta, v_eps)
     w[I[5]] = f * ex
     w[I[6]] = f * ez
@@ -146,6 +168,11 @@ class FEESoil(Component):
         dV_s/dt = w d |v| (1 - V_s / capacity)
         payload = gamma min(V_s, capacity)             (soil carried in the bucket)
 
+    A hard inclusion (a boulder, a frozen or compacted patch) multiplies F by
+    ``inclusion_factor`` k while the tip is inside the box
+    ``inclusion_x`` x ``inclusion_z`` (machine frame, edges smoothed over
+    2 cm): ``F <- F (1 + (k - 1) box(x_tip, z_tip))``. Default k = 1 (none).
+
     Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """
     type_name = "fee_soil"
@@ -164,7 +191,11 @@ class FEESoil(Component):
               Param("terrain_z", "m", None, "terrain profile z", kind="table"),
               Param("tooth_angle", "rad", 0.0, "tooth axis in the bucket frame"),
               Param("speed_smoothing", "m/s", 0.02, "speed rounding at rest", "positive"),
-              Param("adhesion", "Pa", 0.0, "soil-tool adhesion", "nonnegative"))
+              Param("adhesion", "Pa", 0.0, "soil-tool adhesion", "nonnegative"),
+              Param("inclusion_factor", "1", 1.0, "soil strength factor inside the inclusion",
+                    "positive"),
+              Param("inclusion_x", "m", [0.0, 0.0], "inclusion x range [x0, x1]", kind="table"),
+              Param("inclusion_z", "m", [0.0, 0.0], "inclusion z range [z0, z1]", kind="table"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("depth", "m"), Output("rake", "rad"), Output("force", "N"),
                Output("slope", "rad"))
@@ -174,10 +205,15 @@ class FEESoil(Component):
         tx, tz = self["terrain_x"], self["terrain_z"]
         if tx.size != tz.size or tx.size < 2 or np.any(np.diff(tx) <= 0):
             return [("terrain_x", "terrain_x must increase and have as many values as terrain_z")]
+        for key in ("inclusion_x", "inclusion_z"):
+            v = self[key]
+            if v.size != 2 or not v[0] <= v[1]:
+                return [(key, f"{key} takes two values [low, high], low <= high")]
         return []
 
     def pack(self, fluid):
         tx, tz = self["terrain_x"], self["terrain_z"]
         return [self["phi"], self["delta"], self["cohesion"], self["density"], self["width"],
                 self["capacity"], self["tooth_angle"], self["speed_smoothing"],
-                self["adhesion"], float(tx.size)] + list(tx) + list(tz)
+                self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
+            [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"]]

@@ -1,0 +1,151 @@
+"""AutoDig: force-based digging control of an excavator (after the AutoDig
+controller of Cannon & Singh's automated excavation): cylinder pressures
+and the tip's height map to boom, arm and bucket valve commands so that the
+bucket follows the soil without stalling."""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from hydrasim.components.base import (SIGNAL_IN, SIGNAL_OUT, Component, Output, Param, Port,
+                                      State, register)
+from hydrasim.numerics import smooth_clip, smooth_pos
+
+CORNER = 0.02          # half-width of the rounded limits of the commands
+TRIGGER_WIDTH = 0.01   # m of arm cylinder travel over which the exit phase triggers
+LATCH = 20.0           # self-reinforcement of the phase trigger (latches the exit)
+ARM_FLOOR = 0.1          # arm command fraction left at a full force excess
+CURL_GAIN = 5.0        # 1/rad: exit curl command per rad the bucket is short of its end angle
+
+
+@njit(cache=True)
+def autodig_kernel(t, y, yp, res, w, P, I):
+    z_tip, bucket_abs, p_cap, p_rod, arm_x = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
+    s = I[8]
+    o = I[9]
+    (z_dig, k_depth, boom_down, f_ref, f_span, k_force, arm_speed, arm_min, band, curl,
+     arm_end, bucket_end, boom_exit, a_cap, a_rod, tau) = (
+        P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12],
+        P[13], P[14], P[15])
+    force = a_cap * p_cap - a_rod * p_rod
+    excess = smooth_pos((force - f_ref) / f_span, CORNER)
+    above = z_tip - z_dig
+    # depth seeking yields to the force: pushing down against a soil that
+    # already stops the arm would deadlock the dig
+    yield_ = smooth_clip(1.0 - excess, 0.0, 1.0, CORNER)
+    boom_dig = smooth_clip(-k_depth * above * yield_ + k_force * excess, -boom_down, 1.0, CORNER)
+    reach = smooth_clip(1.0 - above / band, arm_min, 1.0, CORNER)
+    arm_dig = arm_speed * reach * smooth_clip(1.0 - excess, ARM_FLOOR, 1.0, CORNER)
+    bucket_dig = smooth_clip(curl * (1.0 + excess), -1.0, 1.0, CORNER)
+    phase = y[s]
+    # the phase feeds its own trigger, so once started it runs to 1 and stays
+    arg = min(max((arm_x - arm_end) / TRIGGER_WIDTH + LATCH * phase, -50.0), 50.0)
+    trigger = 1.0 / (1.0 + math.exp(-arg))
+    # starts where the trigger passes 1/2 (the arm at arm_end), exactly still
+    # below 0.45 (the arm 2 cm short of it), runs to 1 and holds
+    res[s] = tau * yp[s] - 2.0 * smooth_pos(trigger - 0.5, 0.05) * (1.0 - phase)
+    bucket_exit = smooth_clip(CURL_GAIN * (bucket_abs - bucket_end), 0.0, 1.0, CORNER)
+    ph = min(max(phase, 0.0), 1.0)
+    w[I[5]] = (1.0 - ph) * boom_dig + ph * boom_exit
+    w[I[6]] = (1.0 - ph) * arm_dig
+    w[I[7]] = (1.0 - ph) * bucket_dig + ph * bucket_exit
+    w[o] = force
+    w[o + 1] = excess
+
+
+@register
+class AutoDig(Component):
+    """Force-based digging controller for an excavator with open-centre
+    valves (commands in -1..1; boom + raises, arm + pulls in, bucket +
+    curls, as in ``circuits/excavator_20t.yaml``).
+
+    Ports (signal in): ``tip_z`` tooth tip height [m] (the linkage's
+    ``tip_z``); ``bucket_abs`` [rad] (the linkage's); ``arm_p_cap``,
+    ``arm_p_rod`` arm cylinder pressures [Pa] (pressure sensors);
+    ``arm_x`` arm cylinder position [m] (a position sensor on its rod).
+    Ports (signal out): ``boom``, ``arm``, ``bucket`` valve commands.
+    States: ``phase`` (differential, 0 digging -> 1 leaving the soil).
+    Parameters: ``dig_z`` target tip height [m] (the dig's depth below the
+    ground, machine frame); ``depth_gain`` k_z [1/m] (2); ``boom_down``
+    largest boom-down command while penetrating (0.6); ``force_ref`` F_ref
+    [N], the arm force above which the soil counts as too hard (the
+    soil-hardness setting, 150 kN); ``force_span`` F_span [N], the excess
+    force that gives a full response (the stiffness setting: small = stiff
+    following of the soil, 100 kN); ``force_gain`` k_F (1); ``arm_speed``
+    arm command while dragging (1); ``arm_min`` arm command fraction while
+    still above the target depth (0.4); ``penetration_band`` [m] (0.5);
+    ``curl_rate`` bucket command while dragging (0.2); ``arm_end`` [m]: the
+    arm cylinder position that ends the drag; ``bucket_end`` [rad]: the
+    bucket angle ``bucket_abs`` at which the exit curl stops; ``boom_exit``
+    boom command while leaving (1); ``arm_bore``, ``arm_rod`` [m] (arm
+    cylinder); ``phase_time`` tau [s] (0.1).
+    Equations::
+
+        F = A_cap p_cap - A_rod p_rod               (arm cylinder force)
+        e = max((F - F_ref)/F_span, 0)              (excess force, rounded)
+        h = z_tip - dig_z                           (height above the target depth)
+        boom_dig   = clip(-k_z h clip(1 - e, 0, 1) + k_F e, -boom_down, 1)
+                                                    (depth seeking yields to the force)
+        arm_dig    = arm_speed clip(1 - h/band, arm_min, 1) clip(1 - e, 0.1, 1)
+        bucket_dig = clip(curl_rate (1 + e), -1, 1)
+        s = sigmoid((arm_x - arm_end)/1 cm + 20 phase)
+        tau dphase/dt = 2 max(s - 1/2, 0) (1 - phase)      (latches: runs to 1 once started)
+        boom   = (1 - phase) boom_dig + phase boom_exit
+        arm    = (1 - phase) arm_dig
+        bucket = (1 - phase) bucket_dig + phase clip(5 (bucket_abs - bucket_end), 0, 1)
+
+    Where the soil resists more than F_ref, the boom rises and the arm slows,
+    so the bucket rides up over hard ground instead of stalling at the
+    relief pressure; elsewhere the boom holds the tip at the target depth.
+    Outputs: ``arm_force`` [N], ``excess`` (e).
+    """
+    type_name = "autodig"
+    ports = (Port("tip_z", SIGNAL_IN, "tooth tip height [m]"),
+             Port("bucket_abs", SIGNAL_IN, "bucket angle from the horizontal [rad]"),
+             Port("arm_p_cap", SIGNAL_IN, "arm cylinder cap pressure [Pa]"),
+             Port("arm_p_rod", SIGNAL_IN, "arm cylinder rod pressure [Pa]"),
+             Port("arm_x", SIGNAL_IN, "arm cylinder position [m]"),
+             Port("boom", SIGNAL_OUT, "boom valve command"),
+             Port("arm", SIGNAL_OUT, "arm valve command"),
+             Port("bucket", SIGNAL_OUT, "bucket valve command"))
+    params = (Param("dig_z", "m", None, "target tip height (depth of the dig)"),
+              Param("depth_gain", "1/m", 2.0, "boom command per m above the target", "positive"),
+              Param("boom_down", "1", 0.6, "largest boom-down command", "positive"),
+              Param("force_ref", "N", 150e3, "arm force above which the soil is too hard",
+                    "positive"),
+              Param("force_span", "N", 100e3, "excess force for a full response", "positive"),
+              Param("force_gain", "1", 1.0, "boom command per unit excess force",
+                    "nonnegative"),
+              Param("arm_speed", "1", 1.0, "arm command while dragging", "positive"),
+              Param("arm_min", "1", 0.4, "arm command fraction above the target depth",
+                    "nonnegative"),
+              Param("penetration_band", "m", 0.5, "height over which the arm speeds up",
+                    "positive"),
+              Param("curl_rate", "1", 0.2, "bucket command while dragging"),
+              Param("arm_end", "m", None, "arm cylinder position that ends the drag"),
+              Param("bucket_end", "rad", None, "bucket angle at which the exit curl stops"),
+              Param("boom_exit", "1", 1.0, "boom command while leaving the soil"),
+              Param("arm_bore", "m", None, "arm cylinder bore", "positive"),
+              Param("arm_rod", "m", None, "arm cylinder rod diameter", "positive"),
+              Param("phase_time", "s", 0.1, "time constant of the phase switch", "positive"))
+    states = (State("phase", "1", "diff", 1.0, "0 digging, 1 leaving the soil"),)
+    outputs = (Output("arm_force", "N", "arm cylinder force"),
+               Output("excess", "1", "excess force over the reference, in spans"))
+    kernel = autodig_kernel
+
+    def validate(self):
+        if self["arm_rod"] >= self["arm_bore"]:
+            return [("arm_rod", "the rod must be thinner than the bore")]
+        return []
+
+    def initial_states(self, fluid):
+        return [0.0]
+
+    def pack(self, fluid):
+        a_cap = math.pi / 4 * self["arm_bore"] ** 2
+        a_rod = a_cap - math.pi / 4 * self["arm_rod"] ** 2
+        return [self["dig_z"], self["depth_gain"], self["boom_down"], self["force_ref"],
+                self["force_span"], self["force_gain"], self["arm_speed"], self["arm_min"],
+                self["penetration_band"], self["curl_rate"], self["arm_end"],
+                self["bucket_end"], self["boom_exit"], a_cap, a_rod, self["phase_time"]]
