@@ -32,7 +32,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import hydrasim  # noqa: E402
-from hydrasim.control import PIDGains, analyse, open_loop, tune, verify  # noqa: E402
+from hydrasim.control import analyse, open_loop, tune, verify  # noqa: E402
 
 
 def moving_time(result, controller="pid", u_max=0.4):
@@ -90,7 +90,7 @@ def plots(out, plant, before, after, runs):
     for ax, key, title in ((axes[0], "small", "small step (linear range)"),
                            (axes[1], "big", "declared 100 mm step (valve saturated)")):
         for label in ("before", "after"):
-            v, lin = runs[label][key], runs[label]["linear"]
+            v, lin = runs[label][key], runs[label]["moving"]
             k = v.result.t >= v.t_step - 0.02
             t = v.result.t[k] - v.t_step
             ax.plot(t * 1e3, (v.result["sensor.out"][k] - v.y0) * 1e3, label=f"{label} (nonlinear)")
@@ -128,8 +128,7 @@ def main(argv=None):
     r = hydrasim.simulate(circuit)
     t_move = moving_time(r)
     moving, rest = open_loop(r, t_move), open_loop(r, r.t[-1] - 0.05)
-    before = PIDGains(**{"kp": moving.gains["kp"], "ki": moving.gains["ki"],
-                         "kd": moving.gains["kd"], "tf": moving.gains["derivative_filter"]})
+    before = moving.gains
     print(f"plant: loop opened at t = {t_move:.3f} s (moving, u = "
           f"{np.interp(t_move, r.t, r['pid.out']):.2f}) and t = {rest.t:.3f} s (at rest); "
           f"{moving.plant.nstates} states")
@@ -144,7 +143,6 @@ def main(argv=None):
     for label, g in (("before", before), ("after", after)):
         runs[label] = {"moving": analyse(moving, g), "rest": analyse(rest, g),
                        "small": verify(circuit, g, amplitude=args.small), "big": verify(circuit, g)}
-        runs[label]["linear"] = runs[label]["moving"]
     # the trap: the same tuning on the rest model alone
     naive = tune([rest], args.structure, "itae", gm_min_db=args.gm, pm_min_deg=args.pm,
                  overshoot_max_pct=args.overshoot).gains

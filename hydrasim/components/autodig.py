@@ -15,7 +15,7 @@ from hydrasim.numerics import smooth_clip, smooth_pos
 CORNER = 0.02          # half-width of the rounded limits of the commands
 TRIGGER_WIDTH = 0.01   # m of arm cylinder travel over which the exit phase triggers
 LATCH = 20.0           # self-reinforcement of the phase trigger (latches the exit)
-ARM_FLOOR = 0.1          # arm command fraction left at a full force excess
+ARM_FLOOR = 0.1        # arm command fraction left at a full force excess
 CURL_GAIN = 5.0        # 1/rad: exit curl command per rad the bucket is short of its end angle
 
 
@@ -43,7 +43,7 @@ def autodig_kernel(t, y, yp, res, w, P, I):
     arg = min(max((arm_x - arm_end) / TRIGGER_WIDTH + LATCH * phase, -50.0), 50.0)
     trigger = 1.0 / (1.0 + math.exp(-arg))
     # starts where the trigger passes 1/2 (the arm at arm_end), exactly still
-    # below 0.45 (the arm 2 cm short of it), runs to 1 and holds
+    # below 0.45 (the arm more than 2 mm short of it), runs to 1 and holds
     res[s] = tau * yp[s] - 2.0 * smooth_pos(trigger - 0.5, 0.05) * (1.0 - phase)
     bucket_exit = smooth_clip(CURL_GAIN * (bucket_abs - bucket_end), 0.0, 1.0, CORNER)
     ph = min(max(phase, 0.0), 1.0)
@@ -96,8 +96,9 @@ class AutoDig(Component):
         bucket = (1 - phase) bucket_dig + phase clip(5 (bucket_abs - bucket_end), 0, 1)
 
     Where the soil resists more than F_ref, the boom rises and the arm slows,
-    so the bucket rides up over hard ground instead of stalling at the
-    relief pressure; elsewhere the boom holds the tip at the target depth.
+    so that the bucket rides up over hard ground instead of stalling at the
+    relief pressure; elsewhere the boom holds the tip at the target depth
+    (docs/control.md: where this works yet and where not).
     Outputs: ``arm_force`` [N], ``excess`` (e).
     """
     type_name = "autodig"

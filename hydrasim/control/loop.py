@@ -18,6 +18,7 @@ import numpy as np
 from hydrasim.assembly import assemble
 from hydrasim.components.sources import Constant
 from hydrasim.control.linearise import OperatingPoint, linearise_model
+from hydrasim.control.tuning import PIDGains
 from hydrasim.errors import HydrasimError, suggest
 
 
@@ -27,12 +28,11 @@ class Loop:
 
     ``plant``: ``control.StateSpace`` from the controller output (input
     ``<controller>:value``) to the measured signal (and any extra outputs);
-    ``gains``: the controller's kp, ki, kd, derivative_filter as in the
-    circuit; ``u0``: the controller output at the operating point;
+    ``gains``: the controller's gains as in the circuit (``PIDGains``); ``u0``: the controller output at the operating point;
     ``measurement``, ``setpoint``: the traces feeding the controller."""
     controller: str
     plant: object
-    gains: dict
+    gains: PIDGains
     u0: float
     measurement: str
     setpoint: str
@@ -72,5 +72,5 @@ def open_loop(result, t: float, controller: str = "pid", outputs: tuple[str, ...
     op_open = OperatingPoint(op.t, op.y[keep].copy(), op.yp[keep].copy())
     plant = linearise_model(plant_model, op_open, [f"{controller}.value"],
                             [measurement, *outputs])
-    gains = {k: float(pid[k]) for k in ("kp", "ki", "kd", "derivative_filter")}
+    gains = PIDGains(pid["kp"], pid["ki"], pid["kd"], pid["derivative_filter"])
     return Loop(controller, plant, gains, u0, measurement, setpoint, op.t)

@@ -186,6 +186,12 @@ class _Plant:
         self.open_eigs = np.linalg.eigvals(a)
 
 
+def _as_plant(plant) -> _Plant:
+    """A ``control.StateSpace``, a :class:`~hydrasim.control.loop.Loop` or a
+    ``_Plant`` as a ``_Plant``."""
+    return plant if isinstance(plant, _Plant) else _Plant(getattr(plant, "plant", plant))
+
+
 def _margins(plant: _Plant, gains: PIDGains) -> Margins:
     w = plant.w
     L = gains.response(w) * plant.p
@@ -271,7 +277,7 @@ def analyse(plant, gains: PIDGains, t_end: float | None = None) -> LoopReport:
     around ``plant`` (a SISO ``control.StateSpace``, or the plant of a
     :class:`~hydrasim.control.loop.Loop`); ``t_end`` [s]: the step's record
     (default 30 / gain-crossover frequency)."""
-    plant = plant if isinstance(plant, _Plant) else _Plant(getattr(plant, "plant", plant))
+    plant = _as_plant(plant)
     cl = _closed_loop(plant, gains)
     unstable, drift = _unstable(cl, plant)
     t_end = t_end or _horizon(plant, gains)
@@ -283,7 +289,7 @@ def analyse(plant, gains: PIDGains, t_end: float | None = None) -> LoopReport:
 def ultimate_gain(plant) -> tuple[float, float]:
     """(K_u, T_u [s]): the proportional gain that brings the loop to the
     stability limit and the period of the oscillation there."""
-    plant = plant if isinstance(plant, _Plant) else _Plant(getattr(plant, "plant", plant))
+    plant = _as_plant(plant)
     m = _margins(plant, PIDGains(1.0))
     if not math.isfinite(m.gain_margin_db):
         raise HydrasimError("the plant's phase never reaches -180 deg: no ultimate gain "
@@ -344,17 +350,17 @@ def _as_plants(plant) -> list[_Plant]:
     many = plant if isinstance(plant, (list, tuple)) else [plant]
     if not many:
         raise HydrasimError("tune needs at least one plant")
-    return [p if isinstance(p, _Plant) else _Plant(getattr(p, "plant", p)) for p in many]
+    return [_as_plant(p) for p in many]
 
 
-def _shortfall(m: Margins, step: StepMetrics | None, c: dict) -> float:
+def _shortfall(m: Margins, overshoot_pct: float, c: dict) -> float:
     """How far a design misses its constraints (0: met), in units of each."""
     short = max(0.0, c["gm_min_db"] - m.gain_margin_db) / 6.0 \
         + max(0.0, c["pm_min_deg"] - m.phase_margin_deg) / 45.0
     if c["ms_max"] is not None:
         short += max(0.0, m.sensitivity_peak - c["ms_max"]) / c["ms_max"]
-    if c["overshoot_max_pct"] is not None and step is not None:
-        short += max(0.0, step.overshoot_pct - c["overshoot_max_pct"]) / 10.0
+    if c["overshoot_max_pct"] is not None:
+        short += max(0.0, overshoot_pct - c["overshoot_max_pct"]) / 10.0
     return short
 
 
@@ -397,7 +403,6 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
         starts = [PIDGains(1.0)]
     base_tf = tf or next((s.tf for s in starts if s.kd > 0), None) or 0.01
     t_end = t_end or max(_horizon(p, starts[0]) for p in plants)
-    t = np.linspace(0.0, t_end, 1500)
     count = [0]
 
     def gains_of(z):
@@ -405,7 +410,6 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
         return PIDGains(g.get("kp", 0.0), g.get("ki", 0.0), g.get("kd", 0.0), base_tf)
 
     def cost(z):
-        import control
         count[0] += 1
         g = gains_of(z)
         total, short = 0.0, 0.0
@@ -413,7 +417,7 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
             cl = _closed_loop(p, g)
             if not _stable(cl, p):
                 return 1e6
-            y = np.asarray(control.step_response(cl, T=t).outputs).reshape(-1)
+            t, y = _step(cl, t_end)
             e = 1.0 - y
             if objective == "itae":
                 total += np.trapezoid(t * np.abs(e), t)
@@ -421,8 +425,8 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
                 total += np.trapezoid(np.abs(e), t)
             else:
                 total += np.trapezoid(e * e, t)
-            over = StepMetrics(0.0, max(0.0, 100.0 * (y.max() - 1.0)), 0.0, 0.0)
-            short = max(short, _shortfall(_margins(p, g), over, cons))
+            short = max(short, _shortfall(_margins(p, g), max(0.0, 100.0 * (y.max() - 1.0)),
+                                          cons))
         return total * (1.0 + 100.0 * short) + (1e3 * short if short > 0 else 0.0)
 
     best = None
@@ -435,7 +439,7 @@ def tune(plant, structure: str = "PI", objective: str = "itae", *, gm_min_db: fl
             best = r
     g = gains_of(best.x)
     reports = [analyse(p, g, t_end) for p in plants]
-    worst = max(_shortfall(rep.margins, rep.step, cons) for rep in reports)
+    worst = max(_shortfall(rep.margins, rep.step.overshoot_pct, cons) for rep in reports)
     if worst > 1e-3:
         raise HydrasimError(f"no {structure} gains meet GM >= {gm_min_db} dB, PM >= {pm_min_deg} "
                             f"deg{f', Ms <= {ms_max}' if ms_max else ''}"

@@ -126,11 +126,10 @@ def test_opened_loop_closes_to_the_linearised_circuit(servo):
     whole closed-loop circuit (its real pid component) from the set point."""
     lp = open_loop(servo, 0.9)
     assert lp.measurement == "sensor.out" and lp.setpoint == "setpoint.out"
-    g = PIDGains(lp.gains["kp"], lp.gains["ki"], lp.gains["kd"], lp.gains["derivative_filter"])
+    assert lp.gains == PIDGains(40.0)                  # the circuit's pid: kp 40, T_f 0.01 s
     closed = linearise(servo, 0.9, ["setpoint.final"], ["sensor.out"])
     for w in (1.0, 10.0, 60.0, 300.0, 2000.0):
-        L = g.response(np.array([w]))[0] * complex(lp.plant(1j * w)[0][0] if lp.plant.noutputs > 1
-                                                   else lp.plant(1j * w))
+        L = lp.gains.response(np.array([w]))[0] * complex(lp.plant(1j * w))
         assert complex(closed(1j * w)) == pytest.approx(L / (1 + L), rel=1e-4)
 
 
