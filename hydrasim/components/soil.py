@@ -100,13 +100,6 @@ def _window(v, lo, hi):
 
 
 @njit(cache=True)
-def inclusion(x, z, x0, x1, z0, z1):
-    """1 inside the box x0 < x < x1, z0 < z < z1, 0 outside, logistic edges
-    of INCLUSION_EDGE."""
-    return _window(x, x0, x1) * _window(z, z0, z1)
-
-
-@njit(cache=True)
 def soil_kernel(t, y, yp, res, w, P, I):
     x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
     s = I[8]
@@ -115,7 +108,8 @@ def soil_kernel(t, y, yp, res, w, P, I):
     n = int(P[9])
     tx = P[10:10 + n]
     tz = P[10 + n:10 + 2 * n]
-    depth = smooth_pos(table(tx, tz, x) - z, 1e-3)
+    surface = table(tx, tz, x)
+    depth = smooth_pos(surface - z, 1e-3)
     alpha = terrain_slope(tx, tz, x)
     # rake: inclination of the tooth axis from the horizontal, 15..90 deg
     rho = smooth_clip(math.asin(min(1.0, abs(math.sin(th + tooth)))), 0.26, 1.5708, 0.02)
@@ -125,9 +119,13 @@ def soil_kernel(t, y, yp, res, w, P, I):
     if depth > 0.0:
         f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, v_held, alpha, ca)
         k_inc = P[10 + 2 * n]
-        if k_inc != 1.0:                  # a harder patch: F times k inside the box
-            f *= 1.0 + (k_inc - 1.0) * inclusion(x, z, P[11 + 2 * n], P[12 + 2 * n],
-                                                  P[13 + 2 * n], P[14 + 2 * n])
+        if k_inc != 1.0:                  # the blade's depth inside a harder patch
+            z0, z1 = P[13 + 2 * n], min(P[14 + 2 * n], surface)
+            d_in = smooth_clip(z1 - z, 0.0, max(z1 - z0, 0.0), INCLUSION_EDGE)
+            across = _window(x, P[11 + 2 * n], P[12 + 2 * n])
+            if d_in > 1e-6 and across > 1e-12:
+                f += (k_inc - 1.0) * across * fee_resistance(d_in, wdt, rho, phi, delta, c,
+                                                             gam, 0.0, 0.0, ca)
     ex, ez = force_direction(vx, vz, delta, v_eps)
     w[I[5]] = f * ex
     w[I[6]] = f * ez
@@ -168,10 +166,19 @@ class FEESoil(Component):
         dV_s/dt = w d |v| (1 - V_s / capacity)
         payload = gamma min(V_s, capacity)             (soil carried in the bucket)
 
-    A hard inclusion (a boulder, a frozen or compacted patch) multiplies F by
-    ``inclusion_factor`` k while the tip is inside the box
-    ``inclusion_x`` x ``inclusion_z`` (machine frame, edges smoothed over
-    2 cm): ``F <- F (1 + (k - 1) box(x_tip, z_tip))``. Default k = 1 (none).
+    A hard inclusion (a boulder, a frozen or compacted patch, a hard layer)
+    is the box ``inclusion_x`` = [x0, x1] by ``inclusion_z`` = [z0, z1]
+    (machine frame) in which the soil is ``inclusion_factor`` k times
+    stronger. The part of the blade inside it, ``d_in``, cuts a second wedge
+    of the stronger soil (its top at the box top or the surface, whichever
+    is lower; no surcharge)::
+
+        d_in = clip(min(z1, z_surface) - z_tip, 0, min(z1, z_surface) - z0)
+        F <- F + (k - 1) window(x_tip; x0, x1) F_FEE(d_in)
+
+    (window and clip smoothed over 2 cm). A blade wholly inside the box
+    meets k F; one lifted to the box top meets F, so raising the bucket
+    over a hard patch relieves it. Default k = 1 (none).
 
     Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """

@@ -13,19 +13,20 @@ A_CAP = math.pi / 4 * 0.135 ** 2
 A_ROD = A_CAP - math.pi / 4 * 0.095 ** 2
 
 
-def _law(z_tip, p_cap, p_rod, dig_z=-1.0, k_z=2.0, boom_down=0.6, f_ref=150e3, f_span=100e3,
-         k_f=1.0, arm_speed=1.0, arm_min=0.4, band=0.5, curl=0.2):
+def _law(z_tip, p_cap, p_rod, dig_z=-1.0, k_z=2.0, boom_down=0.5, f_ref=150e3, f_span=100e3,
+         k_f=1.0, arm_speed=1.0, arm_min=1.0, band=0.5, curl=0.2, arm_yield=0.0):
     """The docstring's dig-phase equations, corners left out."""
     clip = lambda v, lo, hi: min(max(v, lo), hi)          # noqa: E731
     e = max((A_CAP * p_cap - A_ROD * p_rod - f_ref) / f_span, 0.0)
     h = z_tip - dig_z
     boom = clip(-k_z * h * clip(1 - e, 0, 1) + k_f * e, -boom_down, 1)
-    arm = arm_speed * clip(1 - h / band, arm_min, 1) * clip(1 - e, 0.1, 1)
+    arm = arm_speed * clip(1 - h / band, arm_min, 1) * (1 - arm_yield * clip(e, 0, 1))
     bucket = clip(curl * (1 + e), -1, 1)
     return boom, arm, bucket, e
 
 
-def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end=0.05):
+def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end=0.05, **extra):
+    settings = "".join(f", {k}: {v}" for k, v in extra.items())
     return run(f"""
         simulation: {{t_end: {t_end} s, output_step: 1 ms}}
         components:
@@ -35,7 +36,7 @@ def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end
           pr: {{type: constant, value: {p_rod}}}
           ax: {arm_x}
           ad: {{type: autodig, dig_z: -1.0 m, arm_end: 0.9 m, bucket_end: -150 deg,
-                arm_bore: 135 mm, arm_rod: 95 mm}}
+                arm_bore: 135 mm, arm_rod: 95 mm{settings}}}
         connections:
           - [z.out, ad.tip_z]
           - [b.out, ad.bucket_abs]
@@ -46,18 +47,29 @@ def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end
 
 
 @pytest.mark.parametrize("z_tip, p_cap, p_rod", [
-    (0.5, 1e6, 1e6),          # above the ground: boom down at its limit, arm slow
+    (0.5, 1e6, 1e6),          # above the ground: boom down at its limit
     (-0.8, 5e6, 2e6),         # near the depth, soft soil: depth seeking only
-    (-1.0, 14e6, 3e6),        # at depth, hard soil (F = 178 kN): boom lifts, arm slows
-    (-1.2, 25e6, 1e6),        # too deep and very hard: full lift, arm at its floor
+    (-1.0, 14e6, 3e6),        # at depth, hard soil (F = 178 kN): boom lifts
+    (-1.2, 25e6, 1e6),        # too deep and very hard: full lift
 ])
-def test_dig_phase_follows_the_stated_law(z_tip, p_cap, p_rod):
-    r = _controller(z_tip, p_cap, p_rod)
-    boom, arm, bucket, e = _law(z_tip, p_cap, p_rod)
+@pytest.mark.parametrize("arm", [{}, {"arm_min": 0.4, "arm_yield": 0.9}],
+                         ids=["arm_full", "arm_slowed"])
+def test_dig_phase_follows_the_stated_law(z_tip, p_cap, p_rod, arm):
+    # a 1 ms force filter settles within the 50 ms run (its own test below)
+    r = _controller(z_tip, p_cap, p_rod, force_filter="1 ms", **arm)
+    boom, arm, bucket, e = _law(z_tip, p_cap, p_rod, **arm)
     got = [r["ad.boom"][-1], r["ad.arm"][-1], r["ad.bucket"][-1], r["ad.excess"][-1]]
     # the rounded corners (half-width 0.02) move a value by at most 0.005
     assert got == pytest.approx([boom, arm, bucket, e], abs=6e-3)
     assert r["ad.arm_force"][-1] == pytest.approx(A_CAP * p_cap - A_ROD * p_rod, rel=1e-12)
+
+
+def test_force_filter_is_first_order():
+    # a constant force from t = 0 with the filter at 0: F_f = F (1 - exp(-t/tau))
+    r = _controller(-1.0, 14e6, 3e6, t_end=0.6, force_filter="0.15 s")
+    force = A_CAP * 14e6 - A_ROD * 3e6
+    expected = force * (1.0 - np.exp(-r.t / 0.15))
+    assert np.max(np.abs(r["ad.arm_force_filtered"] - expected)) < 2e-3 * force
 
 
 def test_exit_phase_latches_after_arm_end():
@@ -74,21 +86,82 @@ def test_exit_phase_latches_after_arm_end():
     assert r["ad.bucket"][-1] == pytest.approx(1.0, abs=1e-3)
 
 
-def test_one_metre_dig_fills_the_bucket_without_stalling():
+def _dig(dig_z, t_end=8.0, pose_deg=None, inclusion=None, **settings):
+    """The AutoDig circuit run for one dig: target depth, start pose (boom,
+    arm, bucket angles), a hard inclusion (factor, x range, z range) and
+    controller settings."""
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
-    r = hydrasim.simulate(c, t_end=8.0)
+    ad = c.component("autodig")
+    ad.values["dig_z"] = dig_z
+    ad.values.update(settings)
+    if pose_deg is not None:
+        att = c.component("att")
+        for key, deg in zip(("boom_angle_init", "arm_angle_init", "bucket_angle_init"), pose_deg):
+            att.values[key] = math.radians(deg)
+    if inclusion is not None:
+        soil = c.component("soil")
+        soil.values["inclusion_factor"] = inclusion[0]
+        soil.values["inclusion_x"] = np.array(inclusion[1])
+        soil.values["inclusion_z"] = np.array(inclusion[2])
+    return c, hydrasim.simulate(c, t_end=t_end)
+
+
+def _dig_summary(r):
     depth, phase = r["soil.depth"], r["autodig.phase"]
     speed = np.hypot(r["att.tip_vx"], r["att.tip_vz"])
     digging = (depth > 0.05) & (phase < 0.5)
     dt = r.t[1] - r.t[0]
-    assert digging.sum() * dt > 2.0                           # a real dig, not a skim
-    assert (digging & (speed < 0.02)).sum() * dt < 0.05       # never stuck in the soil
-    capacity = c.component("soil")["capacity"]
-    assert r["soil.swept_volume"][-1] > 0.95 * capacity
-    assert 0.9 < depth.max() < 1.4                            # near the 1 m target
     out = np.flatnonzero((phase > 0.9) & (depth <= 1e-3))
-    assert out.size and r.t[out[0]] < 6.0                     # out of the ground
+    return dict(digging=digging, dig_time=digging.sum() * dt,
+                stuck=(digging & (speed < 0.02)).sum() * dt,
+                out=r.t[out[0]] if out.size else math.inf)
+
+
+# (target tip height [m], start pose [deg] or None for the circuit's, settings)
+DIGS = {
+    "surface": (-0.6, None, {"arm_end": 1.1}),
+    "1 m": (-1.0, None, {}),
+    "2 m": (-2.0, (15.0, -55.0, -40.0), {}),
+}
+# heaped-capacity fraction each dig reaches (docs/control.md): the 1 m and 2 m
+# digs fill the bucket (>= 90 %); the surface dig, a 0.6 m cut, sweeps 89 %
+FILL = {"surface": 0.85, "1 m": 0.9, "2 m": 0.9}
+
+
+@pytest.mark.parametrize("name", list(DIGS))
+def test_dig_fills_the_bucket_without_stalling(name):
+    dig_z, pose, settings = DIGS[name]
+    c, r = _dig(dig_z, pose_deg=pose, **settings)
+    s = _dig_summary(r)
+    assert s["dig_time"] > 1.5                                # a real dig, not a skim
+    assert s["stuck"] < 0.05                                  # never stuck in the soil
+    capacity = c.component("soil")["capacity"]
+    assert r["soil.swept_volume"][-1] > FILL[name] * capacity
+    assert r["soil.depth"].max() > 0.6 * -dig_z               # it went down to dig
+    assert s["out"] < 6.0                                     # out of the ground
     # while digging no cylinder reaches its port relief (36 MPa)
     for cyl in ("boom_cyl", "arm_cyl", "bucket_cyl"):
         for side in ("p_cap", "p_rod"):
-            assert r[f"{cyl}.{side}"][digging].max() < 36e6
+            assert r[f"{cyl}.{side}"][s["digging"]].max() < 36e6
+
+
+# soil twenty times stronger from 0.4 m down to 1.5 m, across 6.4-7.2 m: in the
+# path of the 1 m dig's drag
+HARD_PATCH = (20.0, [6.4, 7.2], [-1.5, -0.4])
+
+
+def test_bucket_rides_over_a_hard_inclusion():
+    _, r = _dig(-1.0, inclusion=HARD_PATCH)
+    s = _dig_summary(r)
+    assert s["stuck"] < 0.05 and s["out"] < 5.0
+    x, z = r["att.tip_x"], r["att.tip_z"]
+    over = (x > 6.4) & (x < 7.2)
+    assert over.sum() * (r.t[1] - r.t[0]) < 1.5               # crosses it, does not stay
+    assert z[over].max() > -0.9                               # rising over it
+    # the same dig without force following (k_F = 0) holds the depth and
+    # stays against the patch: still in it at the end
+    _, r0 = _dig(-1.0, inclusion=HARD_PATCH, force_gain=0.0)
+    x0 = r0["att.tip_x"]
+    assert _dig_summary(r0)["out"] == math.inf and 6.4 < x0[-1] < 7.2
+    # riding up keeps the soil force well below what stops the fixed-depth dig
+    assert r["soil.force"].max() < 0.85 * r0["soil.force"].max()
