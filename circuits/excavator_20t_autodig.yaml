@@ -166,3 +166,4 @@ connections:
   - [arm_p_cap.out, autodig.arm_p_cap]
   - [arm_p_rod.out, autodig.arm_p_rod]
   - [arm_pos.out, autodig.arm_x]
+  - [soil.depth, autodig.depth]

@@ -24,7 +24,7 @@ import numpy as np
 import hydrasim
 from hydrasim.assembly import Model, assemble
 from hydrasim.circuit import Circuit
-from hydrasim.errors import Interrupted, SolverError
+from hydrasim.errors import Diagnostic, HydrasimError, Interrupted, SolverError, suggest
 from hydrasim.numerics import hermite
 from hydrasim.result import Result, now_iso
 
@@ -210,7 +210,8 @@ def _backend(name: str | None):
 
 def simulate(circuit: Circuit | Model, t_end: float | None = None,
              output_step: float | None = None, rtol: float | None = None,
-             max_step: float | None = None, progress=None, solver: str | None = None) -> Result:
+             max_step: float | None = None, progress=None, solver: str | None = None,
+             stop: tuple[str, float] | None = None) -> Result:
     """Simulate a circuit (or an assembled model) from t = 0 to ``t_end``.
 
     Defaults come from the circuit's ``simulation:`` settings. ``progress``,
@@ -221,6 +222,10 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     ``solver``: ``"sundials"`` (IDA through its C API with compiled callbacks,
     the default when available), ``"sksundae"`` (``sksundae.ida.IDA``), or
     ``"auto"``; the environment variable ``HYDRASIM_SOLVER`` sets the default.
+    ``stop``: ``(state name, value)`` ends the run at the first step where
+    that state reaches the value (e.g. ``("autodig.clear", 0.05)``: the
+    bucket out of the ground); the result then ends at the last output time
+    before it, and ``provenance["status"]`` says where it stopped.
     """
     model = circuit if isinstance(circuit, Model) else assemble(circuit)
     circ = model.circuit
@@ -246,6 +251,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
 
     atol = rtol * model.atol_scale
     hi = state_limits(model, float(st.p_limit))
+    hi_run, stop_at = _stop_limits(model, hi, stop)
     try:
         backend = _backend(solver)(model, rtol, atol, max_step)
     except KeyboardInterrupt:         # while loading or compiling the solver
@@ -253,6 +259,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     if progress is not None and hasattr(backend, "s"):
         backend.s.on_chunk = lambda t: progress(t, t_end)
     ts, ys, yps = [], [], []         # solution on the output grid
+    stopped = None
     y = model.y0.copy()
     yp = np.zeros_like(y)
     wall0 = _time.perf_counter()
@@ -265,7 +272,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
             try:
                 st_t, st_y, st_yp, fail = backend.segment(
                     a, b, y, yp, np.nextafter(b, -math.inf), min(1e-6, 0.01 * (b - a)),
-                    st.max_steps, hi)
+                    st.max_steps, hi_run)
             except KeyboardInterrupt:        # outside the compiled loop (or sksundae)
                 st_t, st_y, st_yp = np.array([a]), y[None, :], yp[None, :]
                 fail = _Failure("interrupt", a, "interrupted", [])
@@ -277,6 +284,9 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
                 ts.append(tq)
                 ys.append(yq)
                 yps.append(ypq)
+            if fail is not None and fail.kind == "range" and _reached(stop_at, st_y[-1], hi):
+                stopped = _trim_at_stop(stop_at, ts, ys, yps, float(st_t[-1]))
+                break
             if fail is not None:
                 partial = _result(model, ts, ys, yps, {}, st, t_end) \
                     if ts and sum(map(len, ts)) else None
@@ -321,7 +331,59 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     stats = {"nfev": backend.nfev, "njev": backend.njev, "steps": backend.nsteps,
              "wall_time": wall, "segments": len(edges) - 1, "n_states": model.n, "rtol": rtol,
              "solver": backend.name}
-    return _result(model, ts, ys, yps, stats, st, t_end)
+    result = _result(model, ts, ys, yps, stats, st, t_end)
+    if stopped is not None:
+        result.provenance["status"] = (f"stopped: {stop[0]} reached {stop[1]:g} at "
+                                       f"t = {stopped:.6g} s of {t_end:g} s")
+    return result
+
+
+def _stop_limits(model: Model, hi: np.ndarray, stop):
+    """The state limits with the stop condition's state capped at its value,
+    and (state index, value), or (hi, None) without a stop."""
+    if stop is None:
+        return hi, None
+    name, value = stop
+    if name not in model.state_names:
+        raise HydrasimError(Diagnostic(
+            f"stop condition on {name!r}: the circuit has no such state",
+            suggestion=suggest(name, model.state_names) or
+            "a stop condition takes the name of a state, such as 'autodig.clear'"))
+    k = model.state_names.index(name)
+    capped = hi.copy()
+    capped[k] = min(hi[k], float(value))
+    return capped, (k, float(value))
+
+
+def _trim_at_stop(stop_at, ts, ys, yps, t_step: float) -> float:
+    """Drop the outputs at and after the stop state's crossing (found on the
+    interpolated output grid of the last segment); return the crossing time
+    (linear between the outputs around it; ``t_step``, the IDA step that
+    passed it, when the segment has no output before it)."""
+    k, value = stop_at
+    if not ts or not len(ts[-1]):
+        return t_step
+    t, v = ts[-1], ys[-1][:, k]
+    over = np.flatnonzero(v >= value)
+    if not over.size:
+        return t_step
+    j = int(over[0])
+    if j == 0:
+        t_cross = float(t[0])
+    else:
+        t_cross = float(t[j - 1] + (value - v[j - 1]) / (v[j] - v[j - 1]) * (t[j] - t[j - 1]))
+    ts[-1], ys[-1], yps[-1] = t[:j], ys[-1][:j], yps[-1][:j]
+    return t_cross
+
+
+def _reached(stop_at, y: np.ndarray, hi: np.ndarray) -> bool:
+    """The step stopped on the stop condition, not on a state out of range."""
+    if stop_at is None:
+        return False
+    k, value = stop_at
+    inside = np.isfinite(y) & (y <= hi)
+    inside[k] = True
+    return bool(y[k] >= value and inside.all())
 
 
 def state_limits(model: Model, p_limit: float) -> np.ndarray:

@@ -93,3 +93,28 @@ def test_both_solver_paths_agree():
     np.testing.assert_allclose(a["cyl.p_cap"], b["cyl.p_cap"], rtol=1e-7, atol=10)
     with pytest.raises(SolverError, match="unknown solver"):
         hydrasim.simulate(c, solver="euler")
+
+
+STOP_CIRCUIT = """
+    simulation: {t_end: 2 s, output_step: 1 ms}
+    components:
+      one: {type: constant, value: 1.0}
+      clock: {type: integrator}
+    connections:
+      - [one.out, clock.in]
+"""
+
+
+@pytest.mark.parametrize("solver", ["sundials", "sksundae"])
+def test_stop_condition_ends_the_run_where_the_state_reaches_its_value(solver):
+    # the integral of 1 reaches 0.7 at t = 0.7 s exactly
+    r = hydrasim.simulate(circuit(STOP_CIRCUIT), stop=("clock.value", 0.7), solver=solver)
+    stopped_at = float(r.provenance["status"].split("t = ")[1].split(" s")[0])
+    assert stopped_at == pytest.approx(0.7, abs=1e-6)   # found on the output grid
+    assert r.t[-1] < stopped_at and stopped_at - r.t[-1] <= 1e-3 + 1e-9
+    assert r["clock.value"] == pytest.approx(r.t, abs=1e-6)
+
+
+def test_stop_condition_on_an_unknown_state_is_explained():
+    with pytest.raises(hydrasim.HydrasimError, match="did you mean 'clock.value'"):
+        hydrasim.simulate(circuit(STOP_CIRCUIT), stop=("clock.valu", 0.7))

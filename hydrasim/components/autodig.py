@@ -16,13 +16,15 @@ CORNER = 0.02          # half-width of the rounded limits of the commands
 TRIGGER_WIDTH = 0.01   # m of arm cylinder travel over which the exit phase triggers
 LATCH = 20.0           # self-reinforcement of the phase trigger (latches the exit)
 CURL_GAIN = 5.0        # 1/rad: exit curl command per rad the bucket is short of its end angle
+CLEAR_DEPTH = 1e-3     # m: the tip counts as out of the ground above this depth
 
 
 @njit(cache=True)
 def autodig_kernel(t, y, yp, res, w, P, I):
     z_tip, bucket_abs, p_cap, p_rod, arm_x = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
-    s = I[8]
-    o = I[9]
+    depth = w[I[5]]
+    s = I[9]
+    o = I[10]
     (z_dig, k_depth, boom_down, f_ref, f_span, k_force, arm_speed, arm_min, band, curl,
      arm_end, bucket_end, boom_exit, a_cap, a_rod, tau, arm_yield, tau_f) = (
         P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12],
@@ -50,9 +52,11 @@ def autodig_kernel(t, y, yp, res, w, P, I):
     res[s] = tau * yp[s] - 2.0 * smooth_pos(trigger - 0.5, 0.05) * (1.0 - phase)
     bucket_exit = smooth_clip(CURL_GAIN * (bucket_abs - bucket_end), 0.0, 1.0, CORNER)
     ph = min(max(phase, 0.0), 1.0)
-    w[I[5]] = (1.0 - ph) * boom_dig + ph * boom_exit
-    w[I[6]] = (1.0 - ph) * arm_dig
-    w[I[7]] = (1.0 - ph) * bucket_dig + ph * bucket_exit
+    # time spent out of the ground in the exit phase: the dig is over
+    res[s + 2] = yp[s + 2] - ph * smooth_clip(1.0 - depth / CLEAR_DEPTH, 0.0, 1.0, CORNER)
+    w[I[6]] = (1.0 - ph) * boom_dig + ph * boom_exit
+    w[I[7]] = (1.0 - ph) * arm_dig
+    w[I[8]] = (1.0 - ph) * bucket_dig + ph * bucket_exit
     w[o] = force
     w[o + 1] = excess
     w[o + 2] = force_f
@@ -67,10 +71,14 @@ class AutoDig(Component):
     Ports (signal in): ``tip_z`` tooth tip height [m] (the linkage's
     ``tip_z``); ``bucket_abs`` [rad] (the linkage's); ``arm_p_cap``,
     ``arm_p_rod`` arm cylinder pressures [Pa] (pressure sensors);
-    ``arm_x`` arm cylinder position [m] (a position sensor on its rod).
+    ``arm_x`` arm cylinder position [m] (a position sensor on its rod);
+    ``depth`` the tip's depth below the surface [m] (``fee_soil``'s).
     Ports (signal out): ``boom``, ``arm``, ``bucket`` valve commands.
     States: ``phase`` (differential, 0 digging -> 1 leaving the soil);
-    ``force_filtered`` F_f [N] (differential, the low-passed arm force).
+    ``force_filtered`` F_f [N] (differential, the low-passed arm force);
+    ``clear`` [s] (differential, the time the bucket has spent out of the
+    ground in the exit phase: the dig is over once it passes 0; stop a run
+    there with ``simulate(..., stop=("autodig.clear", 0.05))``).
     Parameters: ``dig_z`` target tip height [m] (the dig's depth below the
     ground, machine frame); ``depth_gain`` k_z [1/m] (2); ``boom_down``
     largest boom-down command while penetrating (0.5); ``force_ref`` F_ref
@@ -104,6 +112,7 @@ class AutoDig(Component):
         boom   = (1 - phase) boom_dig + phase boom_exit
         arm    = (1 - phase) arm_dig
         bucket = (1 - phase) bucket_dig + phase clip(5 (bucket_abs - bucket_end), 0, 1)
+        dclear/dt = phase [depth < 1 mm]
 
     Where the soil resists more than F_ref, the boom rises so that the bucket
     rides up over hard ground instead of stalling at the relief pressure;
@@ -120,6 +129,7 @@ class AutoDig(Component):
              Port("arm_p_cap", SIGNAL_IN, "arm cylinder cap pressure [Pa]"),
              Port("arm_p_rod", SIGNAL_IN, "arm cylinder rod pressure [Pa]"),
              Port("arm_x", SIGNAL_IN, "arm cylinder position [m]"),
+             Port("depth", SIGNAL_IN, "tooth tip depth below the surface [m]"),
              Port("boom", SIGNAL_OUT, "boom valve command"),
              Port("arm", SIGNAL_OUT, "arm valve command"),
              Port("bucket", SIGNAL_OUT, "bucket valve command"))
@@ -148,7 +158,8 @@ class AutoDig(Component):
               Param("force_filter", "s", 0.15, "time constant of the arm force filter",
                     "positive"))
     states = (State("phase", "1", "diff", 1.0, "0 digging, 1 leaving the soil"),
-              State("force_filtered", "N", "diff", 1e4, "low-passed arm force"))
+              State("force_filtered", "N", "diff", 1e4, "low-passed arm force"),
+              State("clear", "s", "diff", 1e-2, "time out of the ground after the dig"))
     outputs = (Output("arm_force", "N", "arm cylinder force"),
                Output("excess", "1", "excess force over the reference, in spans"),
                Output("arm_force_filtered", "N", "low-passed arm force F_f"))
@@ -163,7 +174,7 @@ class AutoDig(Component):
         return []
 
     def initial_states(self, fluid):
-        return [0.0, 0.0]
+        return [0.0, 0.0, 0.0]
 
     def pack(self, fluid):
         a_cap = math.pi / 4 * self["arm_bore"] ** 2

@@ -102,8 +102,8 @@ def _window(v, lo, hi):
 @njit(cache=True)
 def soil_kernel(t, y, yp, res, w, P, I):
     x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
-    s = I[8]
-    o = I[9]
+    s = I[9]
+    o = I[10]
     phi, delta, c, gam, wdt, cap, tooth, v_eps, ca = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8]
     n = int(P[9])
     tx = P[10:10 + n]
@@ -133,10 +133,10 @@ def soil_kernel(t, y, yp, res, w, P, I):
     speed = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
     fill = smooth_clip(1.0 - vs / cap, 0.0, 1.0, 0.02)
     res[s] = yp[s] - wdt * depth * (speed - v_eps) * fill
-    w[o] = depth
-    w[o + 1] = rho
-    w[o + 2] = f
-    w[o + 3] = alpha
+    w[I[8]] = depth
+    w[o] = rho
+    w[o + 1] = f
+    w[o + 2] = alpha
 
 
 @register
@@ -147,7 +147,8 @@ class FEESoil(Component):
     Ports: ``tip_x``, ``tip_z``, ``tip_vx``, ``tip_vz``, ``bucket_abs``
     (signal in: from an ``excavator_linkage``); ``fx``, ``fz`` (signal out,
     N: join to the linkage's ``tip_fx``, ``tip_fz``); ``payload`` (signal
-    out, kg: join to the linkage's ``payload``).
+    out, kg: join to the linkage's ``payload``); ``depth`` (signal out, m:
+    the tip's depth d below the surface, e.g. for a digging controller).
     States: ``swept_volume`` V_s [m^3] (differential).
     Parameters: ``phi`` soil friction angle, ``delta`` soil-tool friction
     angle [rad]; ``cohesion`` c [Pa]; ``adhesion`` c_a [Pa] (soil-tool, 0);
@@ -180,14 +181,15 @@ class FEESoil(Component):
     meets k F; one lifted to the box top meets F, so raising the bucket
     over a hard patch relieves it. Default k = 1 (none).
 
-    Outputs: ``depth`` [m], ``rake`` [rad], ``force`` [N], ``slope`` [rad].
+    Outputs: ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """
     type_name = "fee_soil"
     ports = (Port("tip_x", SIGNAL_IN), Port("tip_z", SIGNAL_IN), Port("tip_vx", SIGNAL_IN),
              Port("tip_vz", SIGNAL_IN), Port("bucket_abs", SIGNAL_IN),
              Port("fx", SIGNAL_OUT, "soil force on the tip x [N]"),
              Port("fz", SIGNAL_OUT, "soil force on the tip z [N]"),
-             Port("payload", SIGNAL_OUT, "soil mass carried in the bucket [kg]"))
+             Port("payload", SIGNAL_OUT, "soil mass carried in the bucket [kg]"),
+             Port("depth", SIGNAL_OUT, "depth of the tooth tip below the surface [m]"))
     params = (Param("phi", "rad", None, "soil internal friction angle", "positive"),
               Param("delta", "rad", None, "soil-tool friction angle", "nonnegative"),
               Param("cohesion", "Pa", 0.0, "cohesion", "nonnegative"),
@@ -204,8 +206,7 @@ class FEESoil(Component):
               Param("inclusion_x", "m", [0.0, 0.0], "inclusion x range [x0, x1]", kind="table"),
               Param("inclusion_z", "m", [0.0, 0.0], "inclusion z range [z0, z1]", kind="table"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
-    outputs = (Output("depth", "m"), Output("rake", "rad"), Output("force", "N"),
-               Output("slope", "rad"))
+    outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
 
     def validate(self):

@@ -35,6 +35,7 @@ def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end
           pc: {{type: constant, value: {p_cap}}}
           pr: {{type: constant, value: {p_rod}}}
           ax: {arm_x}
+          d: {{type: constant, value: 0.5}}
           ad: {{type: autodig, dig_z: -1.0 m, arm_end: 0.9 m, bucket_end: -150 deg,
                 arm_bore: 135 mm, arm_rod: 95 mm{settings}}}
         connections:
@@ -43,6 +44,7 @@ def _controller(z_tip, p_cap, p_rod, arm_x="{type: constant, value: 0.3}", t_end
           - [pc.out, ad.arm_p_cap]
           - [pr.out, ad.arm_p_rod]
           - [ax.out, ad.arm_x]
+          - [d.out, ad.depth]
     """)
 
 
