@@ -4,6 +4,7 @@
     hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
     hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
     hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [-o report_dir]
+    hydrasim plan CIRCUIT.yaml [--candidates 100] [--scheduler ADDRESS] [-o report_dir]
     hydrasim energy CIRCUIT.yaml [--t-end 2]
     hydrasim validate CIRCUIT.yaml
     hydrasim types [TYPE]
@@ -267,6 +268,99 @@ def cmd_diagnose(args) -> int:
     return 0
 
 
+#: units of the action parameters a plan samples (--range NAME=LOW..HIGH)
+_PLAN_UNITS = {"start_x": "m", "bucket_angle": "rad", "depth": "m", "force_ref": "N"}
+
+
+def _si(text: str, unit: str, flag: str) -> float:
+    from hydrasim.units import UnitError, to_si
+    try:
+        return to_si(text, unit)
+    except UnitError as exc:
+        raise HydrasimError(f"{flag} {text!r}: {exc}") from None
+
+
+def _plan_space(args):
+    from hydrasim.calibration import parse_bounds
+    from hydrasim.errors import suggest
+    ranges = {}
+    for item in args.range or []:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or name not in _PLAN_UNITS:
+            hint = suggest(name, _PLAN_UNITS) or "one of " + ", ".join(_PLAN_UNITS)
+            raise HydrasimError(f"--range {item!r}: write NAME=LOW..HIGH (or NAME=VALUE to hold "
+                                f"it) with NAME {hint}")
+        unit = _PLAN_UNITS[name]
+        ranges[name] = parse_bounds(text, unit) if ".." in text else \
+            (_si(text, unit, "--range " + name),) * 2
+    settings = []
+    for item in args.set or []:
+        name, sep, text = item.partition("=")
+        if not sep:
+            raise HydrasimError(f"--set {item!r}: write PARAM=VALUE, e.g. 'arm_end=1.1 m'")
+        settings.append((name.strip(), text.strip()))
+    return ranges, settings
+
+
+def cmd_plan(args) -> int:
+    import hydrasim
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.components.base import convert
+    from hydrasim.errors import Diagnostic, suggest
+    from hydrasim.planning import ActionSpace, DigSite, Utility, plan
+    from hydrasim.planning import report as prep
+    from hydrasim.units import UnitError
+    circuit = hydrasim.load_circuit(args.circuit)
+    site = DigSite(args.controller, args.linkage, args.soil)
+    site.check(circuit)
+    ranges, raw_settings = _plan_space(args)
+    ctrl = circuit.component(site.controller)
+    known = [p.name for p in ctrl.params]
+    settings = []
+    for name, text in raw_settings:
+        if name not in known:
+            raise HydrasimError(Diagnostic(
+                f"--set {name}: the {ctrl.type_name} controller {ctrl.name!r} has no such "
+                "setting", suggestion=suggest(name, known) or
+                f"see 'hydrasim types {ctrl.type_name}'"))
+        try:
+            settings.append((name, float(convert(ctrl.param(name), text))))
+        except UnitError as exc:
+            raise HydrasimError(f"--set {name}={text}: {exc}") from None
+    space = ActionSpace(**ranges, clearance=_si(args.clearance, "m", "--clearance"),
+                        settings=tuple(settings))
+    utility = Utility(time_weight=args.time_weight, energy_weight=args.energy_weight * 1e-6,
+                      max_pressure=_si(args.max_pressure, "Pa", "--max-pressure"),
+                      t_max=args.t_max)
+    stem, _ = os.path.splitext(args.circuit)
+    folder = args.output or f"plan_{os.path.basename(stem)}"
+    best_yaml = os.path.join(os.path.dirname(os.path.abspath(args.circuit)),
+                             f"{os.path.basename(stem)}.planned.yaml")
+    guard_outputs([best_yaml, os.path.join(folder, "candidates.csv"),
+                   os.path.join(folder, "plan.png")], [args.circuit])
+    result = plan(circuit, args.candidates, space, utility, site, seed=args.seed,
+                  workers=args.workers, scheduler=args.scheduler)
+    print(result.summary())
+    os.makedirs(folder, exist_ok=True)
+    prep.write_candidates(result, os.path.join(folder, "candidates.csv"))
+    prep.plot(circuit, result, os.path.join(folder, "plan.png"), utility, site)
+    print(f"\nwrote {folder}/candidates.csv (every candidate and the declared dig), "
+          f"{folder}/plan.png")
+    if result.best is None:
+        raise HydrasimError("no candidate dig was feasible: widen the --range boxes, or relax "
+                            "--max-pressure / --t-max (the rejection reasons are listed above)")
+    with open(args.circuit, encoding="utf-8") as f:
+        text = f.read()
+    new = calibrated_text(text, prep.best_values(circuit, result, site),
+                          prep.header_lines(result, args.circuit))
+    hydrasim.loads_circuit(new, best_yaml)          # the written file must load
+    from hydrasim.result import atomic_write
+    atomic_write(best_yaml, new)
+    print(f"wrote {best_yaml} (the best dig written in; {args.circuit} is unchanged)")
+    return 0
+
+
 def cmd_energy(args) -> int:
     import hydrasim
     from hydrasim import energy
@@ -390,6 +484,38 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
     dg.set_defaults(func=cmd_diagnose)
+    pl = sub.add_parser("plan", help="plan a dig: simulate candidate AutoDig digs, keep the "
+                        "best by utility of volume, time and energy")
+    pl.add_argument("circuit", help="AutoDig excavator circuit, e.g. "
+                    "circuits/excavator_20t_autodig.yaml")
+    pl.add_argument("--candidates", type=int, default=100, help="candidate digs (100)")
+    pl.add_argument("--seed", type=int, default=0, help="seed of the Latin hypercube (0)")
+    pl.add_argument("--range", action="append", metavar="NAME=LOW..HIGH",
+                    help="range of an action parameter: start_x (7..9.5 m), bucket_angle "
+                    "(-100..-55 deg), depth (0.4..1.4 m), force_ref (100..250 kN); NAME=VALUE "
+                    "holds it (repeatable)")
+    pl.add_argument("--set", action="append", metavar="PARAM=VALUE",
+                    help="controller setting for every candidate, e.g. 'arm_end=1.1 m' "
+                    "(repeatable)")
+    pl.add_argument("--clearance", default="0.3 m", help="tip height above the surface at "
+                    "the start (0.3 m)")
+    pl.add_argument("--time-weight", type=float, default=0.1, help="utility per second of "
+                    "dig time (0.1 per s; volume counts 1 per m^3)")
+    pl.add_argument("--energy-weight", type=float, default=0.2, help="utility per MJ drawn by "
+                    "the pumps (0.2)")
+    pl.add_argument("--max-pressure", default="34 MPa", help="no cylinder chamber above this "
+                    "while digging (34 MPa)")
+    pl.add_argument("--t-max", type=float, default=8.0, help="a dig must be out of the ground "
+                    "within this [s] (8)")
+    pl.add_argument("--workers", type=int, default=None, help="local processes (default: all "
+                    "cores)")
+    pl.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. "
+                    "tcp://10.0.0.5:8786 (needs hydrasim[cluster])")
+    pl.add_argument("--controller", default="autodig", help="the autodig component (autodig)")
+    pl.add_argument("--linkage", default="att", help="the excavator_linkage component (att)")
+    pl.add_argument("--soil", default="soil", help="the fee_soil component (soil)")
+    pl.add_argument("-o", "--output", help="report folder (default plan_CIRCUIT)")
+    pl.set_defaults(func=cmd_plan)
     g = sub.add_parser("energy", help="run a circuit and print where its energy went, per "
                        "component [J]")
     g.add_argument("circuit", help="circuit YAML file")
