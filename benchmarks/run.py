@@ -165,6 +165,53 @@ def bench_soil(repeat):
     return statistics.median(fee), statistics.median(emp), statistics.median(pred)
 
 
+def bench_plan(repeat, n=100):
+    """Issue 7 target: 100 candidate digs with the full DAE model in under
+    5 s on 2 cores. The pool starts first, from a process that has not yet
+    loaded the kernels (as ``hydrasim plan`` does); then the same digs in
+    this process (serial) and on a local Dask cluster of as many workers."""
+    from hydrasim.planning import ActionSpace, DigEvaluator
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
+    actions = ActionSpace().sample(n, seed=0)
+    workers = os.cpu_count() or 1
+    out = {"n": n, "workers": workers}
+
+    def timed(ev):
+        walls, outs = [], None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            outs = ev.evaluate(actions)
+            walls.append(time.perf_counter() - t0)
+        return statistics.median(walls), min(walls), max(walls), ev.startup, outs
+
+    with DigEvaluator(c, workers=workers) as ev:
+        out["pool"] = timed(ev)
+    with DigEvaluator(c, workers=1) as ev:
+        out["serial"] = timed(ev)
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        out["dask"] = None
+    else:
+        t0 = time.perf_counter()
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            up = time.perf_counter() - t0
+            with DigEvaluator(c, scheduler=client) as ev:
+                out["dask"] = timed(ev)
+        out["dask_cluster_start"] = up
+    outs = out["serial"][4]
+    feasible = [o for o in outs if o.feasible]
+    out["per_dig"] = statistics.median(o.wall for o in outs if o.kinds != ("unreachable",))
+    out["feasible"] = len(feasible)
+    out["sim_time"] = statistics.median(o.time for o in feasible)
+    same = all(a.utility == b.utility or a.kinds == b.kinds
+               for a, b in zip(outs, out["pool"][4]))
+    out["same"] = same and (out["dask"] is None or all(
+        a.utility == b.utility or a.kinds == b.kinds for a, b in zip(outs, out["dask"][4])))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -175,7 +222,33 @@ def main(argv=None):
                     help="only the calibration case (5 parameters, one excavator log)")
     ap.add_argument("--soil", action="store_true",
                     help="only the soil estimation case (300 samples of dig_1m)")
+    ap.add_argument("--plan", action="store_true",
+                    help="only the dig planner case (100 candidate digs, pool, serial, Dask)")
     args = ap.parse_args(argv)
+    if args.plan:
+        b = bench_plan(args.repeat)
+        med = {k: b[k][0] for k in ("serial", "pool") if b[k]}
+        lines = [f"machine: {machine()}",
+                 f"dig planner, {b['n']} candidate digs (AutoDig circuit, full DAE, each run until "
+                 f"the bucket is out of the ground: median {b['sim_time']:.2f} s simulated; "
+                 f"{b['feasible']} feasible), median of {args.repeat}:",
+                 f"  per dig (in this process): {b['per_dig'] * 1e3:.0f} ms",
+                 f"  serial, 1 process: {med['serial']:.2f} s",
+                 f"  process pool, {b['workers']} workers: {med['pool']:.2f} s (min "
+                 f"{b['pool'][1]:.2f}, max {b['pool'][2]:.2f}); workers started and kernels "
+                 f"loaded in {b['pool'][3]:.2f} s; speed-up {med['serial'] / med['pool']:.2f}x"]
+        if b["dask"]:
+            d = b["dask"]
+            lines.append(f"  Dask local cluster, {b['workers']} workers: {d[0]:.2f} s (min "
+                         f"{d[1]:.2f}, max {d[2]:.2f}); overhead over the pool "
+                         f"{d[0] - med['pool']:+.2f} s per {b['n']} digs; cluster started in "
+                         f"{b['dask_cluster_start']:.2f} s, circuit scattered and kernels "
+                         f"loaded in {d[3]:.2f} s")
+        else:
+            lines.append("  Dask: distributed not installed (pip install 'hydrasim[cluster]')")
+        lines.append(f"  outcomes identical on every backend: {b['same']}")
+        print("\n".join(lines))
+        return
     if args.soil:
         fee, emp, pred = bench_soil(args.repeat)
         print(f"machine: {machine()}\nsoil estimation from 300 samples, median of {args.repeat}: "
