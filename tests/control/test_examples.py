@@ -2,10 +2,10 @@
 say (issue 7)."""
 import importlib.util
 
-
+import numpy as np
 import pytest
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, shared
 
 
 def example(name):
@@ -52,3 +52,34 @@ def test_arm_loop_schedule_across_the_stroke(tmp_path):
         assert r["fixed"].margins.gain_margin_db >= gm - 0.05
     assert out["fixed"] == min(r["kp"] for r in rows)
     assert (tmp_path / "arm_loop.png").stat().st_size > 20_000
+
+
+def test_mts_loop_identified_from_one_chirp_and_tuned(tmp_path):
+    data = shared("data/mts-actuator/chirp_0A.csv").parent
+    out = example("tune_mts_loop").main(["-o", str(tmp_path), "--data", str(data), "--fast"])
+    f, H, coh = out["measured"]["0A"]
+    assert coh[(f >= 0.5) & (f <= 20)].min() > 0.99                # a clean measurement
+    # identified on the 0 A chirp, checked on the held-out 1 A chirp
+    cal = out["calibration"]
+    before, after = cal.holdout_before[0], cal.holdout_after[0]
+    assert after.r > 0.995 and after.nrmse < 0.5 * before.nrmse
+    # the identified model's response at 10 Hz against the measured one (1 A)
+    pick = lambda f, H: H[abs(f - 10.0).argmin()]                    # noqa: E731
+    meas = pick(*out["measured"]["1A"][:2])
+    model = pick(out["chirps"]["rig"]["f"], out["chirps"]["rig"]["H"])
+    assert abs(model) == pytest.approx(abs(meas), rel=0.1)
+    lag = lambda h: -np.angle(h) / (2 * np.pi * 10.0)                # noqa: E731
+    assert lag(model) == pytest.approx(lag(meas), abs=2e-3)
+    # the tuned P gain meets the specs on both linear plants
+    for plant in ("moving", "rest"):
+        rep = out["reports"]["tuned"][plant]
+        assert rep.stable and rep.margins.gain_margin_db >= 10.0 - 0.05
+        assert rep.margins.phase_margin_deg >= 60.0 - 0.05
+    # and in the nonlinear circuit it follows the command more closely than the rig
+    assert out["steps"]["tuned"].step.overshoot_pct < 5.0
+    assert out["steps"]["tuned"].step.rise_time < out["steps"]["rig"].step.rise_time
+    rig, tuned = out["chirps"]["rig"], out["chirps"]["tuned"]
+    assert tuned["tracking_rms"] < rig["tracking_rms"]
+    assert lag(pick(tuned["f"], tuned["H"])) < lag(pick(rig["f"], rig["H"]))
+    for png in ("bode.png", "chirp.png"):
+        assert (tmp_path / png).stat().st_size > 20_000
