@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import hydrasim
+from hydrasim.planning import DigAction, apply
 from tests.conftest import ROOT, run
 
 A_CAP = math.pi / 4 * 0.135 ** 2
@@ -88,11 +89,14 @@ def test_exit_phase_latches_after_arm_end():
     assert r["ad.bucket"][-1] == pytest.approx(1.0, abs=1e-3)
 
 
-def _dig(dig_z, t_end=8.0, pose_deg=None, inclusion=None, **settings):
+def _dig(dig_z, t_end=8.0, pose_deg=None, inclusion=None, start=None, **settings):
     """The AutoDig circuit run for one dig: target depth, start pose (boom,
-    arm, bucket angles), a hard inclusion (factor, x range, z range) and
+    arm, bucket angles, or ``start``: tip x [m] and bucket angle [deg] 0.3 m
+    above the ground), a hard inclusion (factor, x range, z range) and
     controller settings."""
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
+    if start is not None:
+        c = apply(c, DigAction(start[0], math.radians(start[1]), -dig_z, 150e3))
     ad = c.component("autodig")
     ad.values["dig_z"] = dig_z
     ad.values.update(settings)
@@ -119,26 +123,26 @@ def _dig_summary(r):
                 out=r.t[out[0]] if out.size else math.inf)
 
 
-# (target tip height [m], start pose [deg] or None for the circuit's, settings)
+# (target tip height [m], start, settings): the surface dig starts further out
+# than the circuit's pose, with the bucket steeper (tip at 9.3 m, bucket -66 deg,
+# 0.3 m above the ground: a start the planner found), the 2 m dig from the
+# pose of the dig_2m field log
 DIGS = {
-    "surface": (-0.6, None, {"arm_end": 1.1}),
-    "1 m": (-1.0, None, {}),
-    "2 m": (-2.0, (15.0, -55.0, -40.0), {}),
+    "surface": (-0.55, {"start": (9.3, -66.0)}, {"arm_end": 1.1}),
+    "1 m": (-1.0, {}, {}),
+    "2 m": (-2.0, {"pose_deg": (15.0, -55.0, -40.0)}, {}),
 }
-# heaped-capacity fraction each dig reaches (docs/control.md): the 1 m and 2 m
-# digs fill the bucket (>= 90 %); the surface dig, a 0.6 m cut, sweeps 89 %
-FILL = {"surface": 0.85, "1 m": 0.9, "2 m": 0.9}
 
 
 @pytest.mark.parametrize("name", list(DIGS))
 def test_dig_fills_the_bucket_without_stalling(name):
-    dig_z, pose, settings = DIGS[name]
-    c, r = _dig(dig_z, pose_deg=pose, **settings)
+    dig_z, start, settings = DIGS[name]
+    c, r = _dig(dig_z, **start, **settings)
     s = _dig_summary(r)
     assert s["dig_time"] > 1.5                                # a real dig, not a skim
     assert s["stuck"] < 0.05                                  # never stuck in the soil
     capacity = c.component("soil")["capacity"]
-    assert r["soil.swept_volume"][-1] > FILL[name] * capacity
+    assert r["soil.swept_volume"][-1] > 0.9 * capacity          # a full bucket
     assert r["soil.depth"].max() > 0.6 * -dig_z               # it went down to dig
     assert s["out"] < 6.0                                     # out of the ground
     # while digging no cylinder reaches its port relief (36 MPa)
