@@ -5,6 +5,8 @@
     hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
     hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [-o report_dir]
     hydrasim plan CIRCUIT.yaml [--candidates 100] [--scheduler ADDRESS] [-o report_dir]
+    hydrasim surrogate train CIRCUIT.yaml LOG.csv... [--holdout LOG.csv] [-o nets.json]
+    hydrasim surrogate evaluate NETS.json CIRCUIT.yaml LOG.csv...
     hydrasim energy CIRCUIT.yaml [--t-end 2]
     hydrasim validate CIRCUIT.yaml
     hydrasim types [TYPE]
@@ -361,6 +363,62 @@ def cmd_plan(args) -> int:
     return 0
 
 
+def _surrogate_logs(paths):
+    from hydrasim.fielddata import read_log
+    return [read_log(p) for p in paths]
+
+
+def _surrogate_report(nets, circuit, logs, train_logs):
+    from hydrasim.surrogate import excavator as E
+    scores = E.evaluate(nets, circuit, logs)
+    static = E.evaluate_static(E.static_maps(circuit, train_logs, list(nets)), circuit, logs) \
+        if train_logs else None
+    print(E.table(scores))
+    if static:
+        net_mae = sum(s.mae for s in scores) / len(scores)
+        st_mae = sum(s.mae for s in static) / len(static)
+        print(f"\nmean MAE {net_mae * 1e3:.1f} mm/s; a delayed static gain fitted on the same "
+              f"training logs: {st_mae * 1e3:.1f} mm/s")
+
+
+def cmd_surrogate(args) -> int:
+    import hydrasim
+    from hydrasim.surrogate import excavator as E
+    if args.action == "train":
+        circuit = hydrasim.load_circuit(args.circuit)
+        out = args.output or "actuators.json"
+        guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []))
+        logs = _surrogate_logs(args.logs)
+        joints = args.joints.split(",") if args.joints else E.JOINTS
+        unknown = [j for j in joints if j not in E.JOINTS]
+        if unknown:
+            raise HydrasimError(f"--joints: {', '.join(unknown)} not among "
+                                f"{', '.join(E.JOINTS)}")
+        t0 = time.perf_counter()
+        nets = E.train(circuit, logs, joints, args.hidden, range(0, args.max_delay + 1,
+                                                                  args.delay_step),
+                       args.starts, args.seed, args.workers)
+        print(f"trained {len(nets)} networks (3-{args.hidden}-1) on {len(logs)} log(s) in "
+              f"{time.perf_counter() - t0:.1f} s:")
+        for j, n in nets.items():
+            print(f"  {j:7s} delay {n.delay_s * 1e3:.0f} ms, training free-run RMS "
+                  f"{n.info['rms_train [m/s]'] * 1e3:.1f} mm/s")
+        E.save(nets, out)
+        print(f"wrote {out}")
+        if args.holdout:
+            print("\nheld-out logs (free run):")
+            _surrogate_report(nets, circuit, _surrogate_logs(args.holdout), logs)
+        return 0
+    circuit = hydrasim.load_circuit(args.circuit)
+    try:
+        nets = E.load(args.nets)
+    except (OSError, ValueError, KeyError) as exc:
+        raise HydrasimError(f"cannot read the networks from {args.nets}: {exc} (write them "
+                            "with 'hydrasim surrogate train')") from None
+    _surrogate_report(nets, circuit, _surrogate_logs(args.logs), None)
+    return 0
+
+
 def cmd_energy(args) -> int:
     import hydrasim
     from hydrasim import energy
@@ -516,6 +574,28 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--soil", default="soil", help="the fee_soil component (soil)")
     pl.add_argument("-o", "--output", help="report folder (default plan_CIRCUIT)")
     pl.set_defaults(func=cmd_plan)
+    su = sub.add_parser("surrogate", help="learned actuator models: train recurrent networks "
+                        "on logs, evaluate them on others")
+    ss = su.add_subparsers(dest="action", metavar="ACTION", required=True)
+    st = ss.add_parser("train", help="one 3-5-1 network per joint from logs")
+    st.add_argument("circuit", help="the excavator circuit (cylinder areas for the load)")
+    st.add_argument("logs", nargs="+", help="field log CSV(s) to train on")
+    st.add_argument("--holdout", action="append", metavar="LOG",
+                    help="a log to score the networks on (repeatable)")
+    st.add_argument("--joints", help="comma-separated joints (default boom,arm,bucket)")
+    st.add_argument("--hidden", type=int, default=5, help="hidden nodes (5)")
+    st.add_argument("--max-delay", type=int, default=30, help="largest input delay tried "
+                    "[samples] (30)")
+    st.add_argument("--delay-step", type=int, default=2, help="delay grid step [samples] (2)")
+    st.add_argument("--starts", type=int, default=4, help="random starts per delay (4)")
+    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    st.add_argument("-o", "--output", help="networks JSON to write (default actuators.json)")
+    se = ss.add_parser("evaluate", help="free-run errors of trained networks on logs")
+    se.add_argument("nets", help="networks JSON from 'hydrasim surrogate train'")
+    se.add_argument("circuit", help="the excavator circuit (cylinder areas for the load)")
+    se.add_argument("logs", nargs="+", help="field log CSV(s)")
+    su.set_defaults(func=cmd_surrogate)
     g = sub.add_parser("energy", help="run a circuit and print where its energy went, per "
                        "component [J]")
     g.add_argument("circuit", help="circuit YAML file")

@@ -6,14 +6,14 @@ import numpy as np
 import hydrasim
 from hydrasim.fielddata import read_log
 from hydrasim.surrogate import excavator as E
-from tests.conftest import ROOT, shared
+from tests.conftest import ROOT
 
 TRAIN = ["boom_updown", "arm_inout", "bucket_curldump", "dig_surface", "dig_2m"]
 TEST = ["boom_bucket_combined", "dig_1m"]
 
 
 def test_networks_beat_a_static_map_on_held_out_logs(tmp_path):
-    folder = shared("data/excavator-field/logs/dig_1m.csv").parent
+    folder = ROOT / "data" / "excavator-field"          # the bundled copy of the logs
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
     logs = {n: read_log(folder / f"{n}.csv") for n in TRAIN + TEST}
     # a small search (delays 0-200 ms by 40 ms, two starts) keeps the test short
