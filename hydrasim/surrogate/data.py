@@ -1,5 +1,6 @@
-"""Actuator records from excavator logs: per joint, the valve command, the
-cylinder load and the cylinder velocity.
+"""Actuator records from excavator logs, or from runs of the physical
+model: per joint, the valve command, the cylinder load and the cylinder
+velocity.
 
 - command: the log's ``JOINT.cmd`` [1];
 - velocity [m/s]: rate of the pin-to-pin cylinder length ``JOINT_cyl.length``
@@ -42,3 +43,19 @@ def actuator_sequence(log: Log, circuit: Circuit, joint: str) -> Sequence:
     load = a_cap * log.column(f"{joint}_cyl.p_cap") - a_rod * log.column(f"{joint}_cyl.p_rod")
     return Sequence(log.name, dt, np.asarray(log.column(f"{joint}.cmd"), float),
                     np.asarray(load, float), np.asarray(velocity, float))
+
+
+def model_sequence(result, joint: str, linkage: str = "att") -> Sequence:
+    """The same record from a simulated excavator (``hydrasim.simulate``):
+    the command that feeds ``JOINT_valve.cmd``, the cylinder's chamber force,
+    and its velocity (the linkage's ``JOINT_cyl.v``), at the output step."""
+    circuit = result.model.circuit
+    src = circuit.signal_source().get((f"{joint}_valve", "cmd"))
+    if src is None:
+        raise HydrasimError(f"no signal feeds {joint}_valve.cmd in circuit {circuit.name!r}")
+    a_cap, a_rod = cylinder_areas(circuit, joint)
+    t = result.t
+    dt = float(np.median(np.diff(t)))
+    load = a_cap * result[f"{joint}_cyl.p_cap"] - a_rod * result[f"{joint}_cyl.p_rod"]
+    return Sequence(f"{circuit.name} run", dt, np.asarray(result[f"{src[0]}.{src[1]}"], float),
+                    np.asarray(load, float), np.asarray(result[f"{linkage}.{joint}_cyl.v"], float))

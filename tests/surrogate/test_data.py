@@ -32,3 +32,23 @@ def test_velocity_and_load_from_a_log():
     a_rod = a_cap - math.pi / 4 * 0.095 ** 2
     assert s.load == pytest.approx(a_cap * p_cap - a_rod * p_rod, rel=1e-12)
     assert s.dt == pytest.approx(0.01)
+
+
+def test_records_from_a_model_run_are_consistent():
+    from hydrasim.surrogate.data import model_sequence
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
+    r = hydrasim.simulate(c, t_end=3.0)
+    s = model_sequence(r, "arm")
+    assert s.dt == pytest.approx(0.01)
+    assert np.array_equal(s.command, r["autodig.arm"])          # what feeds the arm valve
+    # the velocity integrates to the cylinder length's change, within the
+    # trapezoid rule's error bound h^2/12 int|v''| dt
+    from scipy.integrate import cumulative_trapezoid
+    length = r["att.arm_cyl_length"]
+    travelled = cumulative_trapezoid(s.velocity, r.t, initial=0.0)
+    bound = 0.01 / 12 * np.sum(np.abs(np.diff(s.velocity, 2)))
+    assert np.ptp(length) > 0.3                                   # the arm really moves
+    assert np.max(np.abs(travelled - (length - length[0]))) < bound
+    a_cap = math.pi / 4 * 0.135 ** 2
+    a_rod = a_cap - math.pi / 4 * 0.095 ** 2
+    assert s.load == pytest.approx(a_cap * r["arm_cyl.p_cap"] - a_rod * r["arm_cyl.p_rod"])
