@@ -212,6 +212,21 @@ def bench_plan(repeat, n=100):
     return out
 
 
+def bench_surrogate(n=100):
+    """Issue 9 target: the surrogate forward model at least 20x faster than
+    the full DAE per dig, and what it costs in planning quality: networks
+    trained on 40 digs of the full model (seed 3), then the same 100
+    candidates (seed 0) on both."""
+    from hydrasim.planning import ActionSpace
+    from hydrasim.surrogate.planning import compare, train_from_model
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
+    t0 = time.perf_counter()
+    nets = train_from_model(c, ActionSpace().sample(40, seed=3), delays=range(0, 21, 4),
+                            starts=2)
+    train = time.perf_counter() - t0
+    return compare(c, nets, ActionSpace().sample(n, seed=0)), train
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -224,7 +239,35 @@ def main(argv=None):
                     help="only the soil estimation case (300 samples of dig_1m)")
     ap.add_argument("--plan", action="store_true",
                     help="only the dig planner case (100 candidate digs, pool, serial, Dask)")
+    ap.add_argument("--surrogate", action="store_true",
+                    help="only the surrogate forward model against the full DAE (100 digs)")
     args = ap.parse_args(argv)
+    if args.surrogate:
+        cmp, train = bench_surrogate()
+        full, sur = cmp.per_dig
+        ag = cmp.agreement()
+        bf, bs = cmp.best_full, cmp.best_surrogate
+        lines = [f"machine: {machine()}",
+                 f"surrogate forward model: networks trained on 40 full-model digs in "
+                 f"{train:.1f} s; {len(cmp.actions)} candidates (utility of volume and time)",
+                 f"  per dig: full DAE {full * 1e3:.1f} ms, surrogate {sur * 1e3:.2f} ms: "
+                 f"{full / sur:.0f}x",
+                 f"  all candidates: full DAE {cmp.full_wall:.2f} s on {cmp.backend}, surrogate "
+                 f"{cmp.surrogate_wall:.3f} s in one process",
+                 f"  agreement over {ag['n']} digs both dug out: |dV| median "
+                 f"{ag['volume_median']:.3f} m^3 (90 % {ag['volume_p90']:.3f}), |dT| median "
+                 f"{ag['time_median']:.2f} s (90 % {ag['time_p90']:.2f}); feasibility agrees on "
+                 f"{ag['feasibility_agrees']} of {len(cmp.actions)}"]
+        if bf is not None and bs is not None:
+            o, (d, _, u, _) = cmp.full[bf], cmp.surrogate[bs]
+            lines += [f"  best by the full model: candidate {bf}, utility {o.utility:.3f} "
+                      f"({o.volume:.2f} m^3 in {o.time:.2f} s)",
+                      f"  best by the surrogate: candidate {bs}, surrogate utility {u:.3f} "
+                      f"({d.volume:.2f} m^3 in {d.time:.2f} s); the full model scores it "
+                      f"{cmp.full[bs].utility:.3f} ({cmp.full[bs].volume:.2f} m^3 in "
+                      f"{cmp.full[bs].time:.2f} s)"]
+        print("\n".join(lines))
+        return
     if args.plan:
         b = bench_plan(args.repeat)
         med = {k: b[k][0] for k in ("serial", "pool") if b[k]}

@@ -13,8 +13,9 @@ Utility (all weights settable; volume counts up to the bucket's capacity)::
 - defaults ``w_V`` 1 per m^3, ``w_T`` 0.1 per s, ``w_E`` 0.2 per MJ: a
   second of cycle time is worth 0.1 m^3, a megajoule 0.2 m^3.
 
-Constraints (a dig that breaks one is infeasible, ``U = -inf``): out of
-the ground within ``t_max``; never stuck (tip slower than 2 cm/s while more
+Constraints (a dig that breaks one is infeasible, ``U = -inf``): into the
+ground (deeper than 5 cm; a start with the arm already past its end skips
+the dig); out of the ground within ``t_max``; never stuck (tip slower than 2 cm/s while more
 than 5 cm deep in the dig phase) for more than ``max_stuck``; no cylinder
 chamber above ``max_pressure`` while digging (the exit, which lifts the
 load out at the relief by design, is not held to it); the start pose within
@@ -36,6 +37,7 @@ CLEAR_TIME = 0.05        # s out of the ground that ends a dig
 #: why a candidate is rejected (DigOutcome.kinds)
 REJECTIONS = {"unreachable": "start pose out of reach", "failed": "simulation failed",
               "late": "not out of the ground in time", "stuck": "stuck in the soil",
+              "no_dig": "never entered the ground",
               "pressure": "cylinder pressure above the limit while digging"}
 STUCK_SPEED = 0.02       # m/s
 STUCK_DEPTH = 0.05       # m
@@ -131,6 +133,8 @@ def measure(circuit: Circuit, r, action: DigAction, utility: Utility = Utility()
     out = DigOutcome(action, True, volume=volume, time=t_dig, energy=energy,
                      peak_pressure=peak, stuck=stuck, max_depth=float(depth.max()))
     reasons = {}
+    if depth.max() < STUCK_DEPTH:
+        reasons["no_dig"] = f"never more than {STUCK_DEPTH * 100:.0f} cm deep"
     if not stopped:
         reasons["late"] = f"not out of the ground within {utility.t_max:g} s"
     if stuck > utility.max_stuck:

@@ -45,17 +45,34 @@ def actuator_sequence(log: Log, circuit: Circuit, joint: str) -> Sequence:
                     np.asarray(load, float), np.asarray(velocity, float))
 
 
-def model_sequence(result, joint: str, linkage: str = "att") -> Sequence:
+def model_sequence(result, joint: str, linkage: str = "att", load: str = "chamber",
+                   soil: str = "soil") -> Sequence:
     """The same record from a simulated excavator (``hydrasim.simulate``):
-    the command that feeds ``JOINT_valve.cmd``, the cylinder's chamber force,
-    and its velocity (the linkage's ``JOINT_cyl.v``), at the output step."""
+    the command that feeds ``JOINT_valve.cmd``, the load, and the cylinder
+    velocity (the linkage's ``JOINT_cyl.v``), at the output step. ``load``:
+    ``"chamber"`` (the chamber force, as from a log) or ``"static"`` (the
+    quasi-static external load of :mod:`hydrasim.surrogate.loads`, from the
+    joint angles and the soil's tip force and payload: what a forward model
+    without hydraulics can give its networks)."""
+    from hydrasim.surrogate.loads import cylinders_per_joint, static_loads
     circuit = result.model.circuit
     src = circuit.signal_source().get((f"{joint}_valve", "cmd"))
     if src is None:
         raise HydrasimError(f"no signal feeds {joint}_valve.cmd in circuit {circuit.name!r}")
-    a_cap, a_rod = cylinder_areas(circuit, joint)
     t = result.t
     dt = float(np.median(np.diff(t)))
-    load = a_cap * result[f"{joint}_cyl.p_cap"] - a_rod * result[f"{joint}_cyl.p_rod"]
+    i = JOINTS.index(joint)
+    if load == "chamber":
+        a_cap, a_rod = cylinder_areas(circuit, joint)
+        force = a_cap * result[f"{joint}_cyl.p_cap"] - a_rod * result[f"{joint}_cyl.p_rod"]
+    elif load == "static":
+        G = circuit.component(linkage).linkage.G
+        n_cyl = cylinders_per_joint(circuit, linkage)
+        q = np.column_stack([result[f"{linkage}.{j}_angle"] for j in JOINTS])
+        fx, fz, payload = (result[f"{soil}.{k}"] for k in ("fx", "fz", "payload"))
+        force = np.array([static_loads(G, q[k], fx[k], fz[k], payload[k], n_cyl)[i]
+                          for k in range(len(t))])
+    else:
+        raise ValueError(f"load must be 'chamber' or 'static', not {load!r}")
     return Sequence(f"{circuit.name} run", dt, np.asarray(result[f"{src[0]}.{src[1]}"], float),
-                    np.asarray(load, float), np.asarray(result[f"{linkage}.{joint}_cyl.v"], float))
+                    np.asarray(force, float), np.asarray(result[f"{linkage}.{joint}_cyl.v"], float))
