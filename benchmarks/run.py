@@ -212,7 +212,7 @@ def bench_plan(repeat, n=100):
     return out
 
 
-def bench_surrogate(n=100):
+def bench_surrogate(repeat, n=100):
     """Issue 9 target: the surrogate forward model at least 20x faster than
     the full DAE per dig, and what it costs in planning quality: networks
     trained on 40 digs of the full model (seed 3), then the same 100
@@ -224,7 +224,9 @@ def bench_surrogate(n=100):
     nets = train_from_model(c, ActionSpace().sample(40, seed=3), delays=range(0, 21, 4),
                             starts=2)
     train = time.perf_counter() - t0
-    return compare(c, nets, ActionSpace().sample(n, seed=0)), train
+    actions = ActionSpace().sample(n, seed=0)
+    runs = [compare(c, nets, actions) for _ in range(repeat)]
+    return runs, train
 
 
 def main(argv=None):
@@ -243,13 +245,18 @@ def main(argv=None):
                     help="only the surrogate forward model against the full DAE (100 digs)")
     args = ap.parse_args(argv)
     if args.surrogate:
-        cmp, train = bench_surrogate()
-        full, sur = cmp.per_dig
+        runs, train = bench_surrogate(args.repeat)
+        cmp = runs[-1]
+        full = statistics.median(r.per_dig[0] for r in runs)
+        sur = statistics.median(r.per_dig[1] for r in runs)
+        cmp.full_wall = statistics.median(r.full_wall for r in runs)
+        cmp.surrogate_wall = statistics.median(r.surrogate_wall for r in runs)
         ag = cmp.agreement()
         bf, bs = cmp.best_full, cmp.best_surrogate
         lines = [f"machine: {machine()}",
                  f"surrogate forward model: networks trained on 40 full-model digs in "
-                 f"{train:.1f} s; {len(cmp.actions)} candidates (utility of volume and time)",
+                 f"{train:.1f} s; {len(cmp.actions)} candidates (utility of volume and time), "
+                 f"median of {args.repeat}",
                  f"  per dig: full DAE {full * 1e3:.1f} ms, surrogate {sur * 1e3:.2f} ms: "
                  f"{full / sur:.0f}x",
                  f"  all candidates: full DAE {cmp.full_wall:.2f} s on {cmp.backend}, surrogate "

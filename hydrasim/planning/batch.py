@@ -26,7 +26,7 @@ from hydrasim.planning.outcome import DigOutcome, Utility, evaluate_dig
 _WORKER: tuple | None = None
 
 
-def _warm(circuit: Circuit, utility: Utility, site: DigSite) -> None:
+def _warm(circuit: Circuit) -> None:
     """Compile or load the kernels and the solver: one short run."""
     from hydrasim.solve import simulate
     simulate(circuit, t_end=0.01)
@@ -35,7 +35,7 @@ def _warm(circuit: Circuit, utility: Utility, site: DigSite) -> None:
 def _init_worker(circuit: Circuit, utility: Utility, site: DigSite) -> None:
     global _WORKER
     _WORKER = (circuit, utility, site)
-    _warm(circuit, utility, site)
+    _warm(circuit)
 
 
 def _meet_every_worker(pool: ProcessPoolExecutor, n: int, rounds: int = 50) -> None:
@@ -53,14 +53,15 @@ def _pid_task(_) -> int:
 
 
 def _evaluate_batch(actions: list[DigAction]) -> list[DigOutcome]:
+    """A pool task: the circuit is the worker's own (set by its initializer)."""
     circuit, utility, site = _WORKER
-    return [evaluate_dig(circuit, a, utility, site) for a in actions]
+    return _evaluate_batch_on(circuit, actions, utility, site)
 
 
 def _evaluate_batch_on(circuit: Circuit, actions: list[DigAction], utility: Utility,
                        site: DigSite) -> list[DigOutcome]:
-    """A Dask task: the circuit comes scattered, the kernels from the
-    worker's numba cache."""
+    """Outcomes of a batch; also the Dask task (the circuit comes scattered,
+    the kernels from the worker's numba cache)."""
     return [evaluate_dig(circuit, a, utility, site) for a in actions]
 
 
@@ -89,7 +90,7 @@ class DigEvaluator:
             self._client, self._own_client = _dask_client(scheduler, scheduler_timeout)
             self.workers = max(1, len(self._client.scheduler_info()["workers"]))
             self._remote = self._client.scatter(circuit, broadcast=True)
-            self._client.run(_warm, circuit, utility, site)
+            self._client.run(_warm, circuit)
             self.backend = f"dask ({self.workers} workers)"
         else:
             self.workers = workers or os.cpu_count() or 1
@@ -99,7 +100,7 @@ class DigEvaluator:
                 _meet_every_worker(self._pool, self.workers)
                 self.backend = f"process pool ({self.workers} workers)"
             else:
-                _warm(circuit, utility, site)
+                _warm(circuit)
                 self.backend = "this process"
         self.startup = time.perf_counter() - t0
 
@@ -117,7 +118,7 @@ class DigEvaluator:
         if self._pool is not None:
             batches = _batches(actions, self.workers)
             return [o for part in self._pool.map(_evaluate_batch, batches) for o in part]
-        return [evaluate_dig(self.circuit, a, self.utility, self.site) for a in actions]
+        return _evaluate_batch_on(self.circuit, actions, self.utility, self.site)
 
     def close(self) -> None:
         if self._pool is not None:

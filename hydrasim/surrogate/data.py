@@ -70,7 +70,8 @@ def model_sequence(result, joint: str, linkage: str = "att", load: str = "chambe
         n_cyl = cylinders_per_joint(circuit, linkage)
         q = np.column_stack([result[f"{linkage}.{j}_angle"] for j in JOINTS])
         fx, fz, payload = (result[f"{soil}.{k}"] for k in ("fx", "fz", "payload"))
-        force = np.array([static_loads(G, q[k], fx[k], fz[k], payload[k], n_cyl)[i]
+        force = np.array([static_loads(G, np.ascontiguousarray(q[k]), float(fx[k]),
+                                       float(fz[k]), float(payload[k]), n_cyl)[i]
                           for k in range(len(t))])
     else:
         raise ValueError(f"load must be 'chamber' or 'static', not {load!r}")

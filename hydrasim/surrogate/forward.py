@@ -42,7 +42,7 @@ from hydrasim.mechanics import kinematics as K
 from hydrasim.planning.action import DigAction, DigSite, Unreachable, start_pose
 from hydrasim.planning.outcome import CLEAR_TIME, STUCK_DEPTH, STUCK_SPEED
 from hydrasim.surrogate.data import JOINTS
-from hydrasim.surrogate.loads import cylinders_per_joint
+from hydrasim.surrogate.loads import cylinders_per_joint, static_loads
 from hydrasim.surrogate.net import ActuatorNet
 
 
@@ -80,7 +80,6 @@ def _dig_loop(G, lims, P_s, P_c, W, scales, delays, n_cyl, q0, dt, n, hidden, a_
     hist_f = np.zeros((n + 1, 3))
     tx, tz, dep = np.zeros(n), np.zeros(n), np.zeros(n)
     vs, us, fs = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-    ftip = np.zeros(2)
     work = 0.0
     stuck = 0.0
     max_depth = 0.0
@@ -100,10 +99,7 @@ def _dig_loop(G, lims, P_s, P_c, W, scales, delays, n_cyl, q0, dt, n, hidden, a_
         w_s[4] = bucket
         soil_kernel(t, y_s, yp_s, res_s, w_s, P_s, I_s)
         depth = w_s[8]
-        _, _, g = K.dynamics(G, q, np.zeros(3), w_s[7])
-        ftip[0] = w_s[5]
-        ftip[1] = w_s[6]
-        force = -(g + J.T @ ftip) / (n_cyl * dLdq)
+        force = static_loads(G, q, w_s[5], w_s[6], w_s[7], n_cyl)
         # the controller sees the arm force as its chamber pressures would give it
         w_c[0] = z
         w_c[1] = bucket

@@ -10,16 +10,19 @@ as its load in a forward model, where no chamber pressure exists."""
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from hydrasim.mechanics import kinematics as K
 
 
-def static_loads(G, q, fx: float, fz: float, payload: float, n_cyl) -> np.ndarray:
-    """Per-cylinder load [N] (extension positive) at joint angles q [rad]."""
+@njit(cache=True)
+def static_loads(G, q, fx, fz, payload, n_cyl):
+    """Per-cylinder load [N] (extension positive) at joint angles q [rad];
+    ``n_cyl`` a float array of the cylinders per joint."""
     _, dLdq = K.cylinder_lengths(G, q)
     _, _, J = K.tooth_tip(G, q)
     _, _, g = K.dynamics(G, q, np.zeros(3), payload)
-    return -(g + J.T @ np.array([fx, fz])) / (np.asarray(n_cyl, float) * dLdq)
+    return -(g + J.T @ np.array([fx, fz])) / (n_cyl * dLdq)
 
 
 def cylinders_per_joint(circuit, linkage: str = "att") -> np.ndarray:
