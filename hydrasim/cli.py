@@ -341,10 +341,38 @@ def cmd_plan(args) -> int:
                              f"{os.path.basename(stem)}.planned.yaml")
     guard_outputs([best_yaml, os.path.join(folder, "candidates.csv"),
                    os.path.join(folder, "plan.png")], [args.circuit])
-    result = plan(circuit, args.candidates, space, utility, site, seed=args.seed,
-                  workers=args.workers, scheduler=args.scheduler)
+    screened = None
+    if args.surrogate:
+        from hydrasim.surrogate import excavator as E
+        from hydrasim.surrogate.planning import plan_on_surrogate
+        try:
+            nets = E.load(args.surrogate)
+        except (OSError, ValueError, KeyError) as exc:
+            raise HydrasimError(f"cannot read the networks from {args.surrogate}: {exc} "
+                                "(train them with 'hydrasim surrogate train CIRCUIT "
+                                "--from-model N')") from None
+        result, screened = plan_on_surrogate(circuit, nets, args.candidates, space, utility,
+                                             site, args.seed, args.confirm, args.workers,
+                                             args.scheduler)
+    else:
+        result = plan(circuit, args.candidates, space, utility, site, seed=args.seed,
+                      workers=args.workers, scheduler=args.scheduler)
     print(result.summary())
     os.makedirs(folder, exist_ok=True)
+    if screened is not None:
+        import csv
+        import io
+        from hydrasim.result import atomic_write
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(list(screened[0][0].as_dict()) + ["feasible", "utility", "volume [m^3]",
+                                                     "time [s]", "work [MJ]", "reason"])
+        for a, d, ok, u, why in screened:
+            w.writerow([f"{v:.6g}" for v in a.as_dict().values()] +
+                       [ok, f"{u:.6g}", f"{d.volume:.6g}", f"{d.time:.6g}",
+                        f"{d.work / 1e6:.6g}", why])
+        atomic_write(os.path.join(folder, "surrogate_candidates.csv"), buf.getvalue())
+        print(f"wrote {folder}/surrogate_candidates.csv (every candidate on the surrogate)")
     prep.write_candidates(result, os.path.join(folder, "candidates.csv"))
     prep.plot(circuit, result, os.path.join(folder, "plan.png"), utility, site)
     print(f"\nwrote {folder}/candidates.csv (every candidate and the declared dig), "
@@ -389,16 +417,31 @@ def cmd_surrogate(args) -> int:
         out = args.output or "actuators.json"
         guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []))
         logs = _surrogate_logs(args.logs)
+        if not logs and not args.from_model:
+            raise HydrasimError("nothing to train on: give log files, or --from-model N to "
+                                "train on N digs of the (AutoDig) circuit's full model")
         joints = args.joints.split(",") if args.joints else E.JOINTS
         unknown = [j for j in joints if j not in E.JOINTS]
         if unknown:
             raise HydrasimError(f"--joints: {', '.join(unknown)} not among "
                                 f"{', '.join(E.JOINTS)}")
         t0 = time.perf_counter()
-        nets = E.train(circuit, logs, joints, args.hidden, range(0, args.max_delay + 1,
-                                                                  args.delay_step),
-                       args.starts, args.seed, args.workers)
-        print(f"trained {len(nets)} networks (3-{args.hidden}-1) on {len(logs)} log(s) in "
+        delays = range(0, args.max_delay + 1, args.delay_step)
+        if args.from_model:
+            from hydrasim.planning import ActionSpace
+            from hydrasim.surrogate.planning import train_from_model
+            if logs:
+                raise HydrasimError("--from-model trains on the circuit's own digs: leave the "
+                                    "log files out (or train on logs without it)")
+            nets = train_from_model(circuit, ActionSpace().sample(args.from_model, args.seed),
+                                    hidden=args.hidden, delays=delays, starts=args.starts,
+                                    seed=args.seed)
+            what = f"{args.from_model} full-model digs (static loads, for the forward model)"
+        else:
+            nets = E.train(circuit, logs, joints, args.hidden, delays, args.starts, args.seed,
+                           args.workers)
+            what = f"{len(logs)} log(s)"
+        print(f"trained {len(nets)} networks (3-{args.hidden}-1) on {what} in "
               f"{time.perf_counter() - t0:.1f} s:")
         for j, n in nets.items():
             print(f"  {j:7s} delay {n.delay_s * 1e3:.0f} ms, training free-run RMS "
@@ -407,7 +450,7 @@ def cmd_surrogate(args) -> int:
         print(f"wrote {out}")
         if args.holdout:
             print("\nheld-out logs (free run):")
-            _surrogate_report(nets, circuit, _surrogate_logs(args.holdout), logs)
+            _surrogate_report(nets, circuit, _surrogate_logs(args.holdout), logs or None)
         return 0
     circuit = hydrasim.load_circuit(args.circuit)
     try:
@@ -569,6 +612,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "cores)")
     pl.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. "
                     "tcp://10.0.0.5:8786 (needs hydrasim[cluster])")
+    pl.add_argument("--surrogate", metavar="NETS.json", help="screen the candidates on the "
+                    "surrogate forward model with these networks (hydrasim surrogate train "
+                    "--from-model), then dig the best --confirm of them with the full model")
+    pl.add_argument("--confirm", type=int, default=5, help="surrogate candidates confirmed "
+                    "with the full model (5)")
     pl.add_argument("--controller", default="autodig", help="the autodig component (autodig)")
     pl.add_argument("--linkage", default="att", help="the excavator_linkage component (att)")
     pl.add_argument("--soil", default="soil", help="the fee_soil component (soil)")
@@ -579,7 +627,10 @@ def build_parser() -> argparse.ArgumentParser:
     ss = su.add_subparsers(dest="action", metavar="ACTION", required=True)
     st = ss.add_parser("train", help="one 3-5-1 network per joint from logs")
     st.add_argument("circuit", help="the excavator circuit (cylinder areas for the load)")
-    st.add_argument("logs", nargs="+", help="field log CSV(s) to train on")
+    st.add_argument("logs", nargs="*", help="field log CSV(s) to train on")
+    st.add_argument("--from-model", type=int, metavar="N", help="train on N digs of the "
+                    "AutoDig circuit's full model instead (networks for 'hydrasim plan "
+                    "--surrogate')")
     st.add_argument("--holdout", action="append", metavar="LOG",
                     help="a log to score the networks on (repeatable)")
     st.add_argument("--joints", help="comma-separated joints (default boom,arm,bucket)")

@@ -72,6 +72,7 @@ class Plan:
     startup: float               # s, starting the workers
     backend: str
     seed: int
+    screened: int = 0            # candidates screened on a surrogate before these
     best: DigOutcome | None = field(init=False)
 
     def __post_init__(self):
@@ -84,9 +85,13 @@ class Plan:
 
     def summary(self) -> str:
         n = len(self.outcomes) + 1
-        lines = [f"{n - 1} candidate digs and the declared one on {self.backend}: "
-                 f"{self.wall:.2f} s ({self.wall / n * 1e3:.0f} ms per dig), "
-                 f"workers started in {self.startup:.2f} s; {self.n_feasible} feasible"]
+        if self.screened:
+            head = (f"{self.screened} candidate digs screened on the surrogate, the best "
+                    f"{n - 1} and the declared one dug on {self.backend}: {self.wall:.2f} s")
+        else:
+            head = (f"{n - 1} candidate digs and the declared one on {self.backend}: "
+                    f"{self.wall:.2f} s ({self.wall / n * 1e3:.0f} ms per dig)")
+        lines = [f"{head}, workers started in {self.startup:.2f} s; {self.n_feasible} feasible"]
         for label, o in (("best", self.best), ("naive (declared)", self.naive)):
             if o is None:
                 lines.append(f"{label}: none feasible")

@@ -122,3 +122,31 @@ def compare(circuit: Circuit, nets: dict[str, ActuatorNet], actions: list[DigAct
     return Comparison(actions, full, sur, full_wall, sur_wall, backend,
                       max(ok_full, key=lambda k: full[k].utility) if ok_full else None,
                       max(ok_sur, key=lambda k: sur[k][2]) if ok_sur else None)
+
+
+def plan_on_surrogate(circuit: Circuit, nets: dict[str, ActuatorNet], n: int = 100,
+                      space=None, utility: Utility = Utility(), site: DigSite = DigSite(),
+                      seed: int = 0, confirm: int = 5, workers: int | None = None,
+                      scheduler=None):
+    """Screen ``n`` candidates on the surrogate, then dig the ``confirm`` best
+    of them (and the declared dig) with the full model, which also checks
+    the pressure limit the surrogate cannot; the plan's best is the full
+    model's best of those. Returns (Plan of the confirmed candidates,
+    [(action, surrogate dig, feasible, utility, reason)] of all)."""
+    from hydrasim.planning import ActionSpace, declared_action
+    from hydrasim.planning.planner import Plan
+    space = space or ActionSpace()
+    actions = space.sample(n, seed)
+    sx = SurrogateExcavator(circuit, nets, site)
+    capacity = circuit.component(site.soil)["capacity"]
+    t0 = time.perf_counter()
+    screened = []
+    for a in actions:
+        d = sx.dig(a, utility.t_max)
+        screened.append((a, d, *score(d, capacity, utility)))
+    ranked = sorted((s for s in screened if s[2]), key=lambda s: -s[3])[:confirm]
+    with DigEvaluator(circuit, utility, site, workers, scheduler) as ev:
+        outs = ev.evaluate([s[0] for s in ranked] + [declared_action(circuit, site)])
+        backend, startup = ev.backend, ev.startup
+    wall = time.perf_counter() - t0 - startup
+    return Plan(outs[:-1], outs[-1], wall, startup, backend, seed, n), screened

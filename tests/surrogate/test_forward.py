@@ -21,6 +21,13 @@ def circuit():
     return hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_autodig.yaml")
 
 
+@pytest.fixture(scope="module")
+def nets(circuit):
+    """Networks trained on 24 full-model digs (a small search)."""
+    return train_from_model(circuit, ActionSpace().sample(24, seed=3), delays=range(0, 21, 4),
+                            starts=2)
+
+
 def _constant(v):
     """A network whose output is v [m/s] whatever its inputs (weights 0, bias 1)."""
     w = np.zeros(26)
@@ -53,9 +60,7 @@ def test_cylinders_move_as_the_networks_say(circuit):
     assert np.allclose(L1 - L0, 0.5 * np.array([0.05, -0.08, 0.03]), atol=1e-4)
 
 
-def test_surrogate_digs_like_the_full_model(circuit):
-    nets = train_from_model(circuit, ActionSpace().sample(24, seed=3), delays=range(0, 21, 4),
-                            starts=2)
+def test_surrogate_digs_like_the_full_model(circuit, nets):
     cmp = compare(circuit, nets, ActionSpace().sample(16, seed=0), workers=1)
     ag = cmp.agreement()
     assert ag["n"] >= 8                                      # digs both models dug out
@@ -65,3 +70,14 @@ def test_surrogate_digs_like_the_full_model(circuit):
     # model's own best
     best = cmp.full[cmp.best_full].utility
     assert cmp.full[cmp.best_surrogate].utility >= best - 0.1 * abs(best)
+
+
+def test_plan_screened_on_the_surrogate_and_confirmed(circuit, nets):
+    from hydrasim.surrogate.planning import plan_on_surrogate
+    result, screened = plan_on_surrogate(circuit, nets, n=60, seed=0, confirm=3, workers=1)
+    assert len(screened) == 60 and len(result.outcomes) == 3 and result.screened == 60
+    # the confirmed ones are the surrogate's three best, dug by the full model
+    best3 = sorted((s for s in screened if s[2]), key=lambda s: -s[3])[:3]
+    assert [o.action for o in result.outcomes] == [s[0] for s in best3]
+    assert result.best is not None and result.best.utility > result.naive.utility
+    assert "screened on the surrogate" in result.summary()
