@@ -263,8 +263,9 @@ def main(argv=None):
                  f"{cmp.surrogate_wall:.3f} s in one process",
                  f"  agreement over {ag['n']} digs both dug out: |dV| median "
                  f"{ag['volume_median']:.3f} m^3 (90 % {ag['volume_p90']:.3f}), |dT| median "
-                 f"{ag['time_median']:.2f} s (90 % {ag['time_p90']:.2f}); feasibility agrees on "
-                 f"{ag['feasibility_agrees']} of {len(cmp.actions)}"]
+                 f"{ag['time_median']:.2f} s (90 % {ag['time_p90']:.2f}), cylinder work "
+                 f"{100 * ag['work_median']:.0f} % (90 % {100 * ag['work_p90']:.0f} %); "
+                 f"feasibility agrees on {ag['feasibility_agrees']} of {len(cmp.actions)}"]
         if bf is not None and bs is not None:
             o, (d, _, u, _) = cmp.full[bf], cmp.surrogate[bs]
             lines += [f"  best by the full model: candidate {bf}, utility {o.utility:.3f} "

@@ -9,7 +9,9 @@ Utility (all weights settable; volume counts up to the bucket's capacity)::
 - ``T`` [s]: time from the start until the bucket is out of the ground
   (the controller's ``clear`` state passes ``CLEAR_TIME``);
 - ``E`` [J]: energy the pumps draw from the engine, ``int sum(torque *
-  speed) dt`` over every ``fixed_pump``;
+  speed) dt`` over every ``fixed_pump`` (reported beside it: the cylinders'
+  mechanical work ``int sum |F_hydraulic v| dt``, what a surrogate without
+  pumps can give);
 - defaults ``w_V`` 1 per m^3, ``w_T`` 0.1 per s, ``w_E`` 0.2 per MJ: a
   second of cycle time is worth 0.1 m^3, a megajoule 0.2 m^3.
 
@@ -68,6 +70,7 @@ class DigOutcome:
     volume: float = math.nan            # m^3
     time: float = math.nan              # s, start to out of the ground
     energy: float = math.nan            # J, drawn by the pumps
+    work: float = math.nan              # J, the cylinders' mechanical work int |F v| dt
     peak_pressure: float = math.nan     # Pa, while digging
     stuck: float = math.nan             # s
     max_depth: float = math.nan         # m
@@ -79,7 +82,7 @@ class DigOutcome:
         out = self.action.as_dict()
         out.update({"feasible": self.feasible, "utility": self.utility,
                     "volume [m^3]": self.volume, "time [s]": self.time,
-                    "energy [MJ]": self.energy / 1e6,
+                    "energy [MJ]": self.energy / 1e6, "work [MJ]": self.work / 1e6,
                     "peak_pressure [MPa]": self.peak_pressure / 1e6, "stuck [s]": self.stuck,
                     "max_depth [m]": self.max_depth, "wall [s]": self.wall,
                     "reason": self.reason})
@@ -127,10 +130,13 @@ def measure(circuit: Circuit, r, action: DigAction, utility: Utility = Utility()
     energy = float(sum(np.trapezoid(r[f"{n}.torque"] * r[f"{n}.speed"], r.t)
                        for n, comp in circuit.components.items()
                        if comp.type_name == "fixed_pump"))
+    work = float(sum(np.trapezoid(np.abs(r[f"{n}.force_hydraulic"] * r[f"{n}.v"]), r.t)
+                     for n, comp in circuit.components.items()
+                     if comp.type_name == "cylinder"))
     volume = float(r[f"{site.soil}.swept_volume"][-1])
     stopped = str(r.provenance.get("status", "")).startswith("stopped")
     t_dig = float(r.t[-1])
-    out = DigOutcome(action, True, volume=volume, time=t_dig, energy=energy,
+    out = DigOutcome(action, True, volume=volume, time=t_dig, energy=energy, work=work,
                      peak_pressure=peak, stuck=stuck, max_depth=float(depth.max()))
     reasons = {}
     if depth.max() < STUCK_DEPTH:

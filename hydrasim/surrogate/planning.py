@@ -81,17 +81,20 @@ class Comparison:
         return float(np.median(full)), float(np.median(sur))
 
     def agreement(self) -> dict:
-        """Median and 90th percentile |difference| of volume [m^3] and time [s]
-        over the candidates both models dug out."""
+        """Median and 90th percentile |difference| of volume [m^3] and time [s],
+        and of the cylinders' work (relative), over the candidates both models
+        dug out."""
         both = [(o, d) for o, (d, ok, _, _) in zip(self.full, self.surrogate)
                 if o.feasible and ok]
         dv = np.array([abs(o.volume - d.volume) for o, d in both])
         dt = np.array([abs(o.time - d.time) for o, d in both])
+        dw = np.array([abs(d.work / o.work - 1.0) for o, d in both if o.work > 0])
         feas = sum(1 for o, (_, ok, _, _) in zip(self.full, self.surrogate)
                    if o.feasible == ok)
         return {"n": len(both), "volume_median": float(np.median(dv)),
                 "volume_p90": float(np.percentile(dv, 90)), "time_median": float(np.median(dt)),
-                "time_p90": float(np.percentile(dt, 90)), "feasibility_agrees": feas}
+                "time_p90": float(np.percentile(dt, 90)), "feasibility_agrees": feas,
+                "work_median": float(np.median(dw)), "work_p90": float(np.percentile(dw, 90))}
 
 
 def compare(circuit: Circuit, nets: dict[str, ActuatorNet], actions: list[DigAction],
