@@ -415,7 +415,8 @@ def cmd_surrogate(args) -> int:
     if args.action == "train":
         circuit = hydrasim.load_circuit(args.circuit)
         out = args.output or "actuators.json"
-        guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []))
+        guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []) +
+                      list(args.validation or []))
         logs = _surrogate_logs(args.logs)
         if not logs and not args.from_model:
             raise HydrasimError("nothing to train on: give log files, or --from-model N to "
@@ -439,7 +440,7 @@ def cmd_surrogate(args) -> int:
             what = f"{args.from_model} full-model digs (static loads, for the forward model)"
         else:
             nets = E.train(circuit, logs, joints, args.hidden, delays, args.starts, args.seed,
-                           args.workers)
+                           args.workers, _surrogate_logs(args.validation or []))
             what = f"{len(logs)} log(s)"
         print(f"trained {len(nets)} networks (3-{args.hidden}-1) on {what} in "
               f"{time.perf_counter() - t0:.1f} s:")
@@ -633,6 +634,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "--surrogate')")
     st.add_argument("--holdout", action="append", metavar="LOG",
                     help="a log to score the networks on (repeatable)")
+    st.add_argument("--validation", action="append", metavar="LOG",
+                    help="a log not trained on that chooses among the refined delays "
+                    "(repeatable; recommended: training error alone chooses noisily)")
     st.add_argument("--joints", help="comma-separated joints (default boom,arm,bucket)")
     st.add_argument("--hidden", type=int, default=5, help="hidden nodes (5)")
     st.add_argument("--max-delay", type=int, default=30, help="largest input delay tried "

@@ -31,10 +31,10 @@ class Score:
 
 
 def _fit_joint(args):
-    circuit, logs, joint, hidden, delays, starts, seed = args
+    circuit, logs, joint, hidden, delays, starts, seed, validation = args
     t0 = time.perf_counter()
     net = fit([actuator_sequence(lg, circuit, joint) for lg in logs], hidden, delays, starts,
-              seed)
+              seed, validation=[actuator_sequence(lg, circuit, joint) for lg in validation])
     net.info["joint"] = joint
     net.info["train_seconds"] = time.perf_counter() - t0
     return net
@@ -42,9 +42,13 @@ def _fit_joint(args):
 
 def train(circuit: Circuit, logs: list[Log], joints=JOINTS, hidden: int = 5,
           delays=range(0, 31, 2), starts: int = 4, seed: int = 0,
-          workers: int | None = None) -> dict[str, ActuatorNet]:
-    """One network per joint on ``logs`` (the joints in parallel processes)."""
-    jobs = [(circuit, logs, j, hidden, list(delays), starts, seed) for j in joints]
+          workers: int | None = None,
+          validation: list[Log] | None = None) -> dict[str, ActuatorNet]:
+    """One network per joint on ``logs`` (the joints in parallel processes);
+    ``validation`` logs choose among the refined delays (see
+    :func:`hydrasim.surrogate.net.fit`)."""
+    jobs = [(circuit, logs, j, hidden, list(delays), starts, seed, list(validation or []))
+            for j in joints]
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     if workers > 1:
         with ProcessPoolExecutor(workers) as ex:

@@ -51,7 +51,7 @@ def _free_run(w, n_hidden, u, f, v0, delay):
 
 
 TEACHER_NFEV = 100       # iterations of a teacher-forced fit
-REFINED_DELAYS = 2       # delays whose free run is refined
+REFINED_DELAYS = 3       # delays whose free run is refined
 
 
 def n_weights(hidden: int) -> int:
@@ -149,17 +149,20 @@ def _free_residual(w, data, hidden, delay):
 
 
 def fit(seqs: list[Sequence], hidden: int = 5, delays=range(0, 31, 2), starts: int = 4,
-        seed: int = 0, max_nfev: int = 100) -> ActuatorNet:
+        seed: int = 0, max_nfev: int = 100,
+        validation: list[Sequence] | None = None) -> ActuatorNet:
     """Train on ``seqs`` (all at the same dt): for each delay [samples],
     teacher-forced fits from ``starts`` random starts, scored by their
     free run; the free runs of the ``REFINED_DELAYS`` best delays are then
-    refined on the free-run error; the best of those wins."""
+    refined on the free-run error; the best of those wins, by its free-run
+    error on the ``validation`` sequences when given (not trained on), else
+    on the training ones."""
     from threadpoolctl import threadpool_limits
     with threadpool_limits(1):        # BLAS threads only slow matrices this small
-        return _fit(seqs, hidden, delays, starts, seed, max_nfev)
+        return _fit(seqs, hidden, delays, starts, seed, max_nfev, validation or [])
 
 
-def _fit(seqs, hidden, delays, starts, seed, max_nfev):
+def _fit(seqs, hidden, delays, starts, seed, max_nfev, validation):
     dt = seqs[0].dt
     if any(abs(s.dt - dt) > 1e-9 for s in seqs):
         raise ValueError("all training sequences must share one time step")
@@ -179,14 +182,22 @@ def _fit(seqs, hidden, delays, starts, seed, max_nfev):
             screened[int(d)] = best_d
     if not screened:
         raise ValueError("no delay gave a finite free run")
+    check = _scaled(validation, su, sf, sv)
     best = None
     for d in sorted(screened, key=lambda k: screened[k][0])[:REFINED_DELAYS]:
         sol = least_squares(_free_residual, screened[d][1], args=(data, hidden, d),
                             method="trf", max_nfev=max_nfev, x_scale="jac")
         cost = float(np.sum(sol.fun ** 2))
-        if best is None or cost < best[0]:
-            best = (cost, d, sol.x)
+        judged = float(np.sum(_free_residual(sol.x, check, hidden, d) ** 2)) if check else cost
+        if not math.isfinite(judged):
+            judged = math.inf
+        if best is None or judged < best[0]:
+            best = (judged, d, sol.x, cost)
     m = sum(len(s.velocity) for s in seqs)
-    info = {"train": [s.name for s in seqs], "rms_train [m/s]": sv * math.sqrt(best[0] / m),
+    info = {"train": [s.name for s in seqs], "rms_train [m/s]": sv * math.sqrt(best[3] / m),
             "delay_costs": {d: sv * math.sqrt(c / m) for d, (c, _) in screened.items()}}
+    if check:
+        mv = sum(len(s.velocity) for s in validation)
+        info["validation"] = [s.name for s in validation]
+        info["rms_validation [m/s]"] = sv * math.sqrt(best[0] / mv)
     return ActuatorNet(hidden, best[1], dt, best[2], su, sf, sv, info)

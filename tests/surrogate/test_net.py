@@ -86,3 +86,24 @@ def test_network_round_trips_through_a_dict():
     u, f = rng.standard_normal(100), rng.standard_normal(100)
     assert np.array_equal(again.predict(u, f), net.predict(u, f))
     assert again.delay_s == pytest.approx(0.04)
+
+
+def test_validation_chooses_among_the_same_candidates():
+    # a noisy known network: both selections refine the same candidates (same
+    # seed), so the one chosen on the validation record is never worse there
+    rng = np.random.default_rng(5)
+    w = 0.6 * rng.standard_normal(N.n_weights(5))
+    w[2:15:3] = np.clip(w[2:15:3], -0.5, 0.5)
+    truth = ActuatorNet(5, 4, 0.01, w, scale_u=1.5, scale_f=5e4, scale_v=0.2)
+    train = [_sequence(truth, s, n=600) for s in (1, 2)]
+    for s in train:
+        s.velocity = s.velocity + 0.01 * rng.standard_normal(len(s.velocity))
+    check = _sequence(truth, 8, n=600)
+    plain = fit(train, hidden=5, delays=range(0, 9, 2), starts=2)
+    chosen = fit(train, hidden=5, delays=range(0, 9, 2), starts=2, validation=[check])
+
+    def err(net):             # the selection's own measure: free-run squared error
+        return np.sum((net.predict(check.command, check.load, check.velocity[0])
+                       - check.velocity) ** 2)
+    assert err(chosen) <= err(plain) + 1e-12
+    assert chosen.info["validation"] == ["s8"] and "rms_validation [m/s]" in chosen.info
