@@ -1,0 +1,72 @@
+#!/usr/bin/env python3
+"""Run the model-improvement loop (``hydrasim.diagnose``) on the measured MTS
+actuator chirps (issue 6): calibrate the loop gain on the 0 A chirp, find
+the effects the servo-loop circuit lacks, validate on the 1 A chirp.
+
+The chirps are 53 s at 1 kHz; the loop runs on 3 s windows of them (1, 8
+and 17 Hz of the 0 A chirp to fit, 5 and 13 Hz of the 1 A chirp to hold
+out). A window's replay starts from rest while the rig is moving, so each
+window begins 0.3 s early and those first 0.3 s are not scored (the
+measured channel is blanked there: missing samples count nowhere), which
+keeps the start transient out of the fit and of the metrics.
+
+    python examples/diagnose_mts.py [--data DIR] [--settle 0.3]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import hydrasim  # noqa: E402
+from hydrasim.calibration import fit_params  # noqa: E402
+from hydrasim.diagnose import diagnose  # noqa: E402
+from hydrasim.diagnose import report  # noqa: E402
+from hydrasim.fielddata import read_log  # noqa: E402
+
+DATA = ROOT.parent / "shared" / "data" / "mts-actuator"
+
+
+def window(log, start: float, length: float, settle: float, scored: str = "x_meas"):
+    """``length`` seconds of a log from ``start``, preceded by ``settle``
+    seconds that drive the replay but are not scored."""
+    m = (log.t >= start - settle) & (log.t <= start + length)
+    t = log.t[m]
+    cols = {k: v[m].copy() for k, v in log.columns.items()}
+    cols[scored][t < start] = np.nan
+    return dataclasses.replace(log, t=t - t[0], columns=cols,
+                               name=f"{log.name}[{start:g}-{start + length:g} s]")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", default=str(DATA))
+    ap.add_argument("--circuit", default=str(ROOT / "circuits" / "mts_actuator.yaml"))
+    ap.add_argument("--settle", type=float, default=0.3, help="unscored lead-in [s] (0.3)")
+    ap.add_argument("--length", type=float, default=3.0, help="scored window [s] (3)")
+    args = ap.parse_args(argv)
+    data = pathlib.Path(args.data)
+    if not (data / "chirp_0A.csv").exists():
+        print(f"skipped: the MTS chirp logs are not in {data} (the team's ../shared folder)")
+        return None
+    circuit = hydrasim.load_circuit(args.circuit)
+    l0, l1 = read_log(data / "chirp_0A.csv"), read_log(data / "chirp_1A.csv")
+    fit = [window(l0, s, args.length, args.settle) for s in (6.0, 26.0, 46.0)]
+    hold = [window(l1, s, args.length, args.settle) for s in (16.0, 36.0)]
+    baseline = fit_params(circuit, {"pid.kp": (20.0, 2000.0)})
+    t0 = time.perf_counter()
+    d = diagnose(circuit, fit, hold, baseline=baseline, rtol=1e-6)
+    print(report.text(d))
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+    return d
+
+
+if __name__ == "__main__":
+    main()
