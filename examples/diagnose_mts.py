@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 import hydrasim  # noqa: E402
 from hydrasim.calibration import fit_params  # noqa: E402
+from hydrasim.calibration.fit import ReplaySet  # noqa: E402
 from hydrasim.diagnose import diagnose  # noqa: E402
 from hydrasim.diagnose import report  # noqa: E402
 from hydrasim.fielddata import read_log  # noqa: E402
@@ -65,7 +66,17 @@ def main(argv=None):
     d = diagnose(circuit, fit, hold, baseline=baseline, rtol=1e-6)
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
-    return d
+    # the diagnosed model on the whole held-out 1 A chirp (the comparison:
+    # a fitted second-order transfer function reaches NRMSE 1.7 %, R 0.9992)
+    whole = {}
+    for label, params, values in (("calibrated baseline", d.start_params, d.start_values),
+                                  ("diagnosed", d.params, d.values)):
+        rs = ReplaySet(circuit, [l1], [p.refs for p in params], ["x_meas"], None, 1e-6)
+        m = rs.metrics(values)[0]
+        whole[label] = m
+        print(f"whole chirp_1A, {label}: R {m.r:.4f}, NRMSE {100 * m.nrmse:.2f} %, max error "
+              f"{m.max_error * 1e3:.3f} mm")
+    return d, whole
 
 
 if __name__ == "__main__":
