@@ -360,18 +360,8 @@ def cmd_plan(args) -> int:
     print(result.summary())
     os.makedirs(folder, exist_ok=True)
     if screened is not None:
-        import csv
-        import io
-        from hydrasim.result import atomic_write
-        buf = io.StringIO()
-        w = csv.writer(buf)
-        w.writerow(list(screened[0][0].as_dict()) + ["feasible", "utility", "volume [m^3]",
-                                                     "time [s]", "work [MJ]", "reason"])
-        for a, d, ok, u, why in screened:
-            w.writerow([f"{v:.6g}" for v in a.as_dict().values()] +
-                       [ok, f"{u:.6g}", f"{d.volume:.6g}", f"{d.time:.6g}",
-                        f"{d.work / 1e6:.6g}", why])
-        atomic_write(os.path.join(folder, "surrogate_candidates.csv"), buf.getvalue())
+        from hydrasim.surrogate.planning import write_screened
+        write_screened(screened, os.path.join(folder, "surrogate_candidates.csv"))
         print(f"wrote {folder}/surrogate_candidates.csv (every candidate on the surrogate)")
     prep.write_candidates(result, os.path.join(folder, "candidates.csv"))
     prep.plot(circuit, result, os.path.join(folder, "plan.png"), utility, site)

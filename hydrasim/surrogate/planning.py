@@ -153,3 +153,19 @@ def plan_on_surrogate(circuit: Circuit, nets: dict[str, ActuatorNet], n: int = 1
         backend, startup = ev.backend, ev.startup
     wall = time.perf_counter() - t0 - startup
     return Plan(outs[:-1], outs[-1], wall, startup, backend, seed, n), screened
+
+
+def write_screened(screened, path: str) -> None:
+    """Every candidate screened on the surrogate, as a CSV."""
+    import csv
+    import io
+    from hydrasim.result import atomic_write
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(list(screened[0][0].as_dict()) + ["feasible", "utility", "volume [m^3]",
+                                                 "time [s]", "work [MJ]", "reason"])
+    for a, d, ok, u, why in screened:
+        w.writerow([f"{v:.6g}" for v in a.as_dict().values()] +
+                   [ok, f"{u:.6g}", f"{d.volume:.6g}", f"{d.time:.6g}", f"{d.work / 1e6:.6g}",
+                    why])
+    atomic_write(path, buf.getvalue())

@@ -63,3 +63,22 @@ def test_bad_plan_flags_are_explained(site, capsys, flags, message):
     err = capsys.readouterr().err
     assert code == 1 and message in err and "Traceback" not in err
     assert not (tmp / "circuits" / "dig.planned.yaml").exists()
+
+
+def test_plan_on_the_surrogate_from_the_command_line(site, capsys):
+    tmp, src = site
+    nets = tmp / "nets.json"
+    assert main(["surrogate", "train", str(src), "--from-model", "8", "--max-delay", "4",
+                 "--delay-step", "4", "--starts", "1", "-o", str(nets)]) == 0
+    out = tmp / "splan"
+    code = main(["plan", str(src), "--surrogate", str(nets), "--candidates", "30",
+                 "--confirm", "2", "--workers", "1", "-o", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    with open(out / "surrogate_candidates.csv") as f:
+        assert len(list(csv.DictReader(f))) == 30
+    assert "30 candidate digs screened on the surrogate" in text
+    with open(out / "candidates.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 and rows[-1]["candidate"] == "declared"     # 2 confirmed + declared
+    assert (tmp / "circuits" / "dig.planned.yaml").exists()
