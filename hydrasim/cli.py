@@ -270,10 +270,6 @@ def cmd_diagnose(args) -> int:
     return 0
 
 
-#: units of the action parameters a plan samples (--range NAME=LOW..HIGH)
-_PLAN_UNITS = {"start_x": "m", "bucket_angle": "rad", "depth": "m", "force_ref": "N"}
-
-
 def _si(text: str, unit: str, flag: str) -> float:
     from hydrasim.units import UnitError, to_si
     try:
@@ -285,15 +281,16 @@ def _si(text: str, unit: str, flag: str) -> float:
 def _plan_space(args):
     from hydrasim.calibration import parse_bounds
     from hydrasim.errors import suggest
+    from hydrasim.planning.planner import PARAMETERS     # the sampled ones, with SI units
     ranges = {}
     for item in args.range or []:
         name, sep, text = item.partition("=")
         name = name.strip()
-        if not sep or name not in _PLAN_UNITS:
-            hint = suggest(name, _PLAN_UNITS) or "one of " + ", ".join(_PLAN_UNITS)
+        if not sep or name not in PARAMETERS:
+            hint = suggest(name, PARAMETERS) or "one of " + ", ".join(PARAMETERS)
             raise HydrasimError(f"--range {item!r}: write NAME=LOW..HIGH (or NAME=VALUE to hold "
                                 f"it) with NAME {hint}")
-        unit = _PLAN_UNITS[name]
+        unit = PARAMETERS[name]
         ranges[name] = parse_bounds(text, unit) if ".." in text else \
             (_si(text, unit, "--range " + name),) * 2
     settings = []

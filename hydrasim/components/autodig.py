@@ -77,7 +77,7 @@ class AutoDig(Component):
     States: ``phase`` (differential, 0 digging -> 1 leaving the soil);
     ``force_filtered`` F_f [N] (differential, the low-passed arm force);
     ``clear`` [s] (differential, the time the bucket has spent out of the
-    ground in the exit phase: the dig is over once it passes 0; stop a run
+    ground in the exit phase: the dig is over once it grows; stop a run
     there with ``simulate(..., stop=("autodig.clear", 0.05))``).
     Parameters: ``dig_z`` target tip height [m] (the dig's depth below the
     ground, machine frame); ``depth_gain`` k_z [1/m] (2); ``boom_down``
@@ -112,7 +112,7 @@ class AutoDig(Component):
         boom   = (1 - phase) boom_dig + phase boom_exit
         arm    = (1 - phase) arm_dig
         bucket = (1 - phase) bucket_dig + phase clip(5 (bucket_abs - bucket_end), 0, 1)
-        dclear/dt = phase [depth < 1 mm]
+        dclear/dt = phase clip(1 - depth/1 mm, 0, 1)     (time out of the ground)
 
     Where the soil resists more than F_ref, the boom rises so that the bucket
     rides up over hard ground instead of stalling at the relief pressure;

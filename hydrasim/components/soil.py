@@ -177,9 +177,10 @@ class FEESoil(Component):
         d_in = clip(min(z1, z_surface) - z_tip, 0, min(z1, z_surface) - z0)
         F <- F + (k - 1) window(x_tip; x0, x1) F_FEE(d_in)
 
-    (window and clip smoothed over 2 cm). A blade wholly inside the box
-    meets k F; one lifted to the box top meets F, so raising the bucket
-    over a hard patch relieves it. Default k = 1 (none).
+    (window and clip smoothed over 2 cm). A blade wholly inside a box that
+    reaches the level surface meets k F (less the surcharge and slope terms,
+    which the second wedge leaves out); one lifted to the box top meets F,
+    so raising the bucket over a hard patch relieves it. Default k = 1 (none).
 
     Outputs: ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """

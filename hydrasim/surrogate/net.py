@@ -15,7 +15,8 @@ forward model needs, where no measured velocity exists. Training
 (:func:`fit`) first fits the one-step predictor with the measured previous
 velocity in place of the prediction (teacher forcing, a smooth problem),
 then refines all weights on the free-run error, from several starts; the
-delay is the one whose free run fits the training logs best.
+delay is the one whose free run fits best: on validation records when
+given, else on the training ones.
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ from hydrasim import compare
 from hydrasim.components.soil import fee_resistance, force_direction
 from hydrasim.fielddata import read_log
 from hydrasim.soil import FEE
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run
 
 
 def test_compiled_least_force_equals_the_reference_model():
@@ -103,3 +103,36 @@ def test_the_terrain_after_a_dig_is_cut_along_the_tip_path(simulated_digs):
     assert np.all(after.height(r["att.tip_x"]) <= r["att.tip_z"] + 1e-9)
     set_terrain(c, after)
     np.testing.assert_array_equal(c.component("soil")["terrain_x"], after.x)
+
+
+@pytest.mark.parametrize("x_tip, z_tip, in_box", [
+    (7.0, -0.8, 0.5),        # 0.5 m of the blade inside the box (its top at -0.3 m)
+    (7.0, -0.2, 0.0),        # above the box: the soil alone
+    (9.0, -0.8, 0.0),        # beside the box
+])
+def test_hard_inclusion_adds_the_wedge_of_the_blade_inside_it(x_tip, z_tip, in_box):
+    # the tip held still in level ground (v = 0: no sweep, F is the resistance
+    # itself), the box x 6-8 m, z -2..-0.3 m of soil five times stronger
+    r = run(f"""
+        simulation: {{t_end: 2 ms, output_step: 1 ms}}
+        components:
+          x: {{type: constant, value: {x_tip}}}
+          z: {{type: constant, value: {z_tip}}}
+          v: {{type: constant, value: 0.0}}
+          th: {{type: constant, value: -1.2}}
+          soil: {{type: fee_soil, phi: 30 deg, delta: 20 deg, cohesion: 5 kPa, width: 1.1 m,
+                  terrain_x: [-2, 14], terrain_z: [0, 0], inclusion_factor: 5,
+                  inclusion_x: [6, 8], inclusion_z: [-2, -0.3]}}
+        connections:
+          - [x.out, soil.tip_x]
+          - [z.out, soil.tip_z]
+          - [v.out, soil.tip_vx]
+          - [v.out, soil.tip_vz]
+          - [th.out, soil.bucket_abs]
+    """)
+    phi, delta, rho = math.radians(30), math.radians(20), r["soil.rake"][-1]
+    soil = FEE(phi, delta, 5e3, 1700.0)                    # the reference model
+    ref, _ = soil.resistance(-z_tip, 1.1, rho, float(r["soil.swept_volume"][-1]))
+    if in_box:
+        ref += 4.0 * soil.resistance(in_box, 1.1, rho)[0]
+    assert r["soil.force"][-1] == pytest.approx(ref, rel=1e-6)
