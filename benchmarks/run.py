@@ -229,6 +229,24 @@ def bench_surrogate(repeat, n=100):
     return runs, train
 
 
+def bench_diagnose(repeat):
+    """Issue 6 target: diagnose on three free-air excavator logs (14-18 s each)
+    with the whole effect library and one holdout log, all cores."""
+    import hydrasim
+    from hydrasim.diagnose import diagnose
+    from hydrasim.fielddata import read_log
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    data = ROOT / "data" / "excavator-field"
+    logs = [read_log(data / f"{n}.csv") for n in ("boom_updown", "arm_inout", "bucket_curldump")]
+    hold = [read_log(data / "boom_bucket_combined.csv")]
+    walls, d = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        d = diagnose(c, logs, hold)
+        walls.append(time.perf_counter() - t0)
+    return statistics.median(walls), min(walls), max(walls), d
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -237,6 +255,9 @@ def main(argv=None):
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     ap.add_argument("--calibration", action="store_true",
                     help="only the calibration case (5 parameters, one excavator log)")
+    ap.add_argument("--diagnose", action="store_true",
+                    help="only diagnose on three free-air excavator logs (the whole effect "
+                    "library; about 6 minutes per run)")
     ap.add_argument("--soil", action="store_true",
                     help="only the soil estimation case (300 samples of dig_1m)")
     ap.add_argument("--plan", action="store_true",
@@ -305,6 +326,15 @@ def main(argv=None):
         print(f"machine: {machine()}\nsoil estimation from 300 samples, median of {args.repeat}: "
               f"analytical (4 parameters, 16 starts, 3 refined) {fee * 1e3:.1f} ms, empirical "
               f"{emp * 1e3:.2f} ms; FEE wrench prediction {pred * 1e6:.1f} us per sample")
+        return
+    if args.diagnose:
+        med, lo, hi, d = bench_diagnose(args.repeat)
+        per_round = "; ".join(f"round {k}: evidence {r.wall_evidence:.0f} s, fits "
+                              f"{r.wall_fits:.0f} s" for k, r in enumerate(d.rounds, 1))
+        print(f"machine: {machine()}\ndiagnose, 3 free-air excavator logs + 1 holdout, "
+              f"{os.cpu_count()} processes: median {med:.0f} s of {args.repeat} (min {lo:.0f}, "
+              f"max {hi:.0f}); added {', '.join(d.accepted) or 'nothing'}\n  last run: "
+              f"{per_round}")
         return
     if args.calibration:
         med, lo, hi, cal = bench_calibration(args.repeat)

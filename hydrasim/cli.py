@@ -155,6 +155,7 @@ def _fit_specs(items, circuit) -> dict:
 def cmd_calibrate(args) -> int:
     import hydrasim
     from hydrasim.calibration import calibrate, fit_params
+    from hydrasim.calibration.replay import file_values
     from hydrasim.calibration.yaml_edit import calibrated_text
     from hydrasim.fielddata import read_log
     from hydrasim.result import file_sha256
@@ -173,9 +174,8 @@ def cmd_calibrate(args) -> int:
     with open(args.circuit, encoding="utf-8") as f:
         text = f.read()
     try:                                   # the file to be written must load: check it first
-        hydrasim.loads_circuit(calibrated_text(text, [(r.key, p.nominal, p.unit)
-                                                      for p in params for r in p.refs
-                                                      if not r.virtual], []), out)
+        hydrasim.loads_circuit(calibrated_text(text, file_values(
+            circuit, [(r, p.nominal) for p in params for r in p.refs]), []), out)
     except HydrasimError as exc:
         raise HydrasimError(f"the calibrated circuit could not be loaded from {out}:\n{exc}\n"
                             "(a file the circuit names by a relative path is not found from "
@@ -212,8 +212,8 @@ def cmd_calibrate(args) -> int:
     for p, v, (a, b) in zip(params, cal.values, cal.ci95):
         header.append(f"  {p.key}: {p.nominal:.6g} -> {v:.6g} {p.unit} "
                       f"(95 % interval {a:.6g} .. {b:.6g})")
-    new = calibrated_text(text, [(r.key, v, p.unit) for p, v in zip(params, cal.values)
-                                 for r in p.refs if not r.virtual], header)
+    new = calibrated_text(text, file_values(circuit, [(r, v) for p, v in zip(params, cal.values)
+                                                      for r in p.refs]), header)
     hydrasim.loads_circuit(new, out)          # the written file must load
     atomic_write(out, new)
     print(f"\nwrote {out} (the fitted values in place; {args.circuit} is unchanged)")
@@ -223,6 +223,7 @@ def cmd_calibrate(args) -> int:
 def cmd_diagnose(args) -> int:
     import hydrasim
     from hydrasim.calibration import fit_params
+    from hydrasim.calibration.replay import file_values
     from hydrasim.calibration.yaml_edit import calibrated_text
     from hydrasim.diagnose import diagnose
     from hydrasim.diagnose import report as drep
@@ -249,18 +250,12 @@ def cmd_diagnose(args) -> int:
     pngs = drep.plots(d, circuit, holdout or logs, folder, rtol)
     atomic_write(os.path.join(folder, "report.md"), drep.markdown(d, args.circuit, logs, holdout,
                                                                   pngs))
-    written = [(r.key, v, p.unit) for p, v in zip(d.params, d.values) for r in p.refs
-               if not r.virtual]
-    virtual = [f"{r.key} = {v:.6g} {p.unit}" for p, v in zip(d.params, d.values) for r in p.refs
-               if r.virtual]
+    written = file_values(circuit, [(r, v) for p, v in zip(d.params, d.values) for r in p.refs])
     header = [f"diagnosed by hydrasim {hydrasim.__version__} on {now_iso()} from {args.circuit} "
               f"(sha256 {file_sha256(args.circuit)})",
               "fit logs: " + ", ".join(args.logs) + "; holdout: " +
               (", ".join(args.holdout) if args.holdout else "none"),
               "effects added: " + (", ".join(d.accepted) or "none")]
-    if virtual:
-        header.append("not written (the circuit file has no place for them yet): "
-                      + "; ".join(virtual))
     with open(args.circuit, encoding="utf-8") as f:
         text = f.read()
     new = calibrated_text(text, written, header)

@@ -6,9 +6,10 @@ which simulated traces are compared with which columns::
     channels:
       drive:                      # log column: signal source it replaces
         x_cmd: setpoint
+        force: {source: load_cell, delay: 2 ms, gain: 0.1}   # played late, scaled
       compare:                    # log column: trace ('-trace' negates)
         x_meas: sensor.out
-        boom_cyl.p_cap: {trace: boom_cyl.p_cap, offset: 0, gain: 1}
+        boom_cyl.p_cap: {trace: boom_cyl.p_cap, offset: 0, gain: 1, lag: 20 ms}
       pressures: gauge            # compared [Pa] traces lose fluid.p_atm (logs are gauge)
 
 The simulation is interpolated onto the log's time base (never the other way
@@ -24,6 +25,7 @@ import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from hydrasim.circuit import Circuit
 from hydrasim.components.sources import Table
@@ -39,6 +41,18 @@ class Channel:
     gain: float = 1.0
     offset: float = 0.0
     sign: float = 1.0
+    lag: float = 0.0            # [s] first-order sensor lag of the reading
+
+
+@dataclass
+class Drive:
+    """A log column playing a signal source: late by ``delay`` [s], scaled by ``gain``."""
+    source: str
+    delay: float = 0.0
+    gain: float = 1.0
+
+    def __str__(self) -> str:
+        return self.source
 
 
 @dataclass
@@ -85,8 +99,44 @@ def _same_dimension(a: str, b: str) -> bool:
         return a == b
 
 
-def channel_map(circuit: Circuit) -> tuple[dict[str, str], list[Channel], str]:
-    """(drive {column: component}, compare channels, pressure reference)."""
+def _si(spec: dict, key: str, unit: str, default: float, what: str, where) -> float:
+    from hydrasim.units import UnitError, to_si
+    if key not in spec:
+        return default
+    try:
+        return float(to_si(spec[key], unit))
+    except (UnitError, TypeError, ValueError) as exc:
+        raise HydrasimError([Diagnostic(f"{what}: {key} {spec[key]!r}: {exc}", where)]) from None
+
+
+def _options(spec: dict, allowed: list[str], what: str, where) -> None:
+    bad = [k for k in spec if k not in allowed]
+    if bad:
+        raise HydrasimError([Diagnostic(f"{what}: unknown key {bad[0]!r} (it takes "
+                                        f"{', '.join(allowed)})", where,
+                                        suggest(str(bad[0]), allowed))])
+
+
+def first_order_lag(t, y, tau):
+    """A sensor with time constant tau [s] reading y(t): exact for y linear
+    between samples (the response to each ramp segment)."""
+    return _lag(np.asarray(t, float), np.asarray(y, float), float(tau))
+
+
+@njit(cache=True)
+def _lag(t, y, tau):
+    out = np.empty_like(y)
+    out[0] = y[0]
+    for k in range(1, len(y)):
+        dt = t[k] - t[k - 1]
+        a = math.exp(-dt / tau)
+        b = 1.0 - (tau / dt) * (1.0 - a)          # weight of the segment's end value
+        out[k] = a * out[k - 1] + (1 - a - b) * y[k - 1] + b * y[k]
+    return out
+
+
+def channel_map(circuit: Circuit) -> tuple[dict[str, Drive], list[Channel], str]:
+    """(drive {column: Drive}, compare channels, pressure reference)."""
     ch = circuit.channels or {}
     where = Location(circuit.source)
     if not isinstance(ch, dict):
@@ -97,12 +147,26 @@ def channel_map(circuit: Circuit) -> tuple[dict[str, str], list[Channel], str]:
     if unknown:
         raise HydrasimError([Diagnostic(f"unknown key {unknown[0]!r} in channels", where,
                                         suggest(unknown[0], keys))])
-    drive = {str(k): str(v) for k, v in (ch.get("drive") or {}).items()}
+    drive = {}
+    for col, spec in (ch.get("drive") or {}).items():
+        what = f"channels.drive.{col}"
+        if isinstance(spec, dict):
+            _options(spec, ["source", "delay", "gain"], what, where)
+            if "source" not in spec:
+                raise HydrasimError([Diagnostic(f"{what}: name the signal source it plays "
+                                                "(source: COMPONENT)", where)])
+            drive[str(col)] = Drive(str(spec["source"]), _si(spec, "delay", "s", 0.0, what, where),
+                                    _si(spec, "gain", "1", 1.0, what, where))
+        else:
+            drive[str(col)] = Drive(str(spec))
     compare = []
     for col, spec in (ch.get("compare") or {}).items():
         if isinstance(spec, dict):
+            what = f"channels.compare.{col}"
+            _options(spec, ["trace", "gain", "offset", "lag"], what, where)
             trace = str(spec.get("trace", ""))
-            c = Channel(str(col), trace, float(spec.get("gain", 1.0)), float(spec.get("offset", 0.0)))
+            c = Channel(str(col), trace, float(spec.get("gain", 1.0)),
+                        float(spec.get("offset", 0.0)), lag=_si(spec, "lag", "s", 0.0, what, where))
         else:
             c = Channel(str(col), str(spec))
         if c.trace.startswith("-"):
@@ -120,11 +184,13 @@ def channel_map(circuit: Circuit) -> tuple[dict[str, str], list[Channel], str]:
     return drive, compare, ref
 
 
-def apply_drive(circuit: Circuit, log: Log, drive: dict[str, str]) -> None:
-    """Replace each driven source by a table of its log column (time from 0)."""
+def apply_drive(circuit: Circuit, log: Log, drive: dict[str, Drive]) -> None:
+    """Replace each driven source by a table of its log column (time from 0,
+    played ``delay`` late and scaled by ``gain``)."""
     t = log.t - log.t[0]
     problems = []
-    for col, comp in drive.items():
+    for col, d in drive.items():
+        comp = d.source
         if comp not in circuit.graph:
             problems.append(Diagnostic(f"channels.drive: no component {comp!r} for log column "
                                        f"{col!r}", Location(circuit.source),
@@ -144,7 +210,8 @@ def apply_drive(circuit: Circuit, log: Log, drive: dict[str, str]) -> None:
             continue
         y = log.column(col)
         ok = ~np.isnan(y)
-        circuit.graph.nodes[comp]["component"] = Table.from_arrays(comp, t[ok], y[ok])
+        circuit.graph.nodes[comp]["component"] = Table.from_arrays(comp, t[ok] + d.delay,
+                                                                   d.gain * y[ok])
     if problems:
         raise HydrasimError(problems, title="cannot drive the circuit from the log")
 
@@ -263,6 +330,8 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
         y = c.sign * c.gain * np.interp(t, result.t, trace) + c.offset
         if ref == "gauge" and unit == "Pa":
             y = y - circuit.fluid.p_atm
+        if c.lag > 0:
+            y = first_order_lag(t, y, c.lag)
         log_unit = log.units.get(c.column)
         if log_unit is not None and not _same_dimension(log_unit, unit):
             bad_units.append(Diagnostic(

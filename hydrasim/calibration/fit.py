@@ -195,7 +195,13 @@ class ReplaySet:
         """Normalised residual at x (None if the model cannot run there: the
         reason is in ``last_error``); with ``window`` [s] > 0 each channel's
         residual is averaged over that window first (the coarse stage)."""
-        parts = []
+        pair = self.residuals(x, window)
+        return None if pair is None else pair[window > 0]
+
+    def residuals(self, x, window: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """(full, averaged over ``window`` [s]) normalised residuals at x, from
+        one simulation per log (None if the model cannot run there)."""
+        full, smooth = [], []
         xf = self.flat(x)
         for rp in self.replays:
             try:
@@ -205,8 +211,9 @@ class ReplaySet:
                 return None
             for col, y in sim.items():
                 r = normalised_residual(rp, col, y)
-                parts.append(averaged(r, window, rp.log.dt) if window > 0 else r)
-        return np.concatenate(parts)
+                full.append(r)
+                smooth.append(averaged(r, window, rp.log.dt) if window > 0 else r)
+        return np.concatenate(full), np.concatenate(smooth)
 
     def metrics(self, x) -> list:
         """R, RMSE, NRMSE, max error per log and channel at x (phase = log name)."""
@@ -233,13 +240,27 @@ def _worker_residual(args):
     return _WORKER.residual([p.from_u(ui) for p, ui in zip(params, u)], window)
 
 
+#: relative cost decrease below which an iteration is not progress: the cost's own
+#: noise from the solver. Measured on the excavator (three free-air logs, arm
+#: friction near its fit, rtol 1e-7): successive costs 1e-5 apart in the parameter
+#: differ by 7e-6 of the cost at random (1.2e-5 at rtol 1e-6). With ftol 1e-8 the
+#: optimiser chased that noise: the arm friction fit spent 60 of its 104 replays per
+#: log moving 75 N inside its +-850 N interval.
+FTOL = 1e-5
+
+
 def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
-           window: float = 0.0):
+           window: float = 0.0, ftol: float = None):
     """One bounded least-squares run from u0; the Jacobian's columns (forward
-    differences, step 1e-3 in scaled coordinates) run in the pool if given."""
+    differences, step ``h`` = 1e-3 in scaled coordinates) run in the pool if
+    given. Besides scipy's own tests it stops after two accepted steps in a
+    row shorter than ``h`` in every coordinate: a step the finite-difference
+    Jacobian cannot resolve is not progress (on the excavator's friction fits
+    the optimiser otherwise crept on in steps of 0.02 % of the value, each
+    lowering the cost by about its noise)."""
     lo = np.array([p.u_bounds()[0] for p in params])
     hi = np.array([p.u_bounds()[1] for p in params])
-    state = {"n": None, "u": None, "r": None}
+    state = {"n": None, "u": None, "r": None, "at": None, "short": 0}
     h = 1e-3
 
     def checked(r):
@@ -274,18 +295,36 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
         jobs = [(params, uj, window) for uj, _ in steps]
         cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
             [local(j) for j in jobs]
-        return np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
+        J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
+        # scipy evaluates the Jacobian at every accepted point: the step since the last
+        short = state["at"] is not None and np.max(np.abs(u - state["at"])) < h
+        state["short"] = state["short"] + 1 if short else 0
+        state["at"] = u
+        if state["short"] >= 2:
+            raise _Resolved(u, r0, J)
+        return J
 
-    sol = least_squares(fun, np.clip(u0, lo, hi), jac=jac, bounds=(lo, hi), method="trf",
-                        x_scale=1.0, max_nfev=max_nfev, xtol=1e-7, ftol=1e-8)
+    try:
+        sol = least_squares(fun, np.clip(u0, lo, hi), jac=jac, bounds=(lo, hi), method="trf",
+                            x_scale=1.0, max_nfev=max_nfev, xtol=1e-7, ftol=ftol or FTOL)
+    except _Resolved as stop:
+        return stop.u, float(0.5 * np.sum(stop.r ** 2)), stop.J, stop.r
     return sol.x, float(sol.cost), sol.jac, sol.fun
+
+
+class _Resolved(Exception):
+    """Raised from the Jacobian to end a fit whose steps fell below its resolution."""
+
+    def __init__(self, u, r, J):
+        super().__init__("steps below the finite-difference resolution")
+        self.u, self.r, self.J = np.array(u), r, J
 
 
 def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               channels: list[str] | None = None, starts: int = 1, workers: int | None = None,
               max_nfev: int = 60, solver: str | None = None, seed: int = 0,
               rtol: float | None = None, holdout: list[Log] | None = None,
-              coarse: float = 0.0) -> Calibration:
+              coarse: float = 0.0, ftol: float | None = None) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -296,7 +335,9 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     that window, then refined on the full ones. Ringing makes the full cost
     multimodal in every parameter that moves its frequency or phase (a
     stiffness, an air content, a delay: a narrow basin at the truth between
-    ridges); averaged over a few ringing periods it is smooth."""
+    ridges); averaged over a few ringing periods it is smooth. ``ftol``: stop
+    when an iteration lowers the cost by less than this share (default
+    :data:`FTOL`, the solver noise of the cost)."""
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
@@ -318,9 +359,9 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     if workers > 1:
         with ProcessPoolExecutor(workers, initializer=_init_worker,
                                  initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
-            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse) for u in u_starts]
+            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse, ftol) for u in u_starts]
     else:
-        outs = [_two_stage(rs, params, u, max_nfev, None, coarse) for u in u_starts]
+        outs = [_two_stage(rs, params, u, max_nfev, None, coarse, ftol) for u in u_starts]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
@@ -356,10 +397,10 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
                        time.perf_counter() - t0, runs)
 
 
-def _two_stage(rs, params, u, max_nfev, pool, coarse):
+def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None):
     if coarse > 0:
-        u = _solve(rs, params, u, max_nfev, pool, coarse)[0]
-    return _solve(rs, params, u, max_nfev, pool)
+        u = _solve(rs, params, u, max_nfev, pool, coarse, ftol)[0]
+    return _solve(rs, params, u, max_nfev, pool, ftol=ftol)
 
 
 def _lag1(r: np.ndarray) -> float:

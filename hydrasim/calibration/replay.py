@@ -17,7 +17,8 @@ import numpy as np
 
 from hydrasim.assembly import assemble
 from hydrasim.circuit import Circuit
-from hydrasim.compare import Channel, apply_drive, apply_initial, channel_map
+from hydrasim.compare import (Channel, apply_drive, apply_initial, channel_map,
+                              first_order_lag)
 from hydrasim.components.sources import Table
 from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
 from hydrasim.fielddata import Log
@@ -25,14 +26,14 @@ from hydrasim.units import UnitError
 
 
 #: parameters of the replay itself rather than of a component
-DRIVE_PARAMS = {"delay": "s"}                             # drive:COLUMN.delay
+DRIVE_PARAMS = {"delay": "s", "gain": "1"}                # drive:COLUMN.delay|gain
 CHANNEL_PARAMS = {"lag": "s", "offset": "any", "gain": "1"}   # channel:COLUMN.lag|offset|gain
 
 
 @dataclass(frozen=True)
 class ParamRef:
-    """``component.parameter``, ``fluid.setting``, ``drive:COLUMN.delay``
-    (transport delay of a driven command [s]) or ``channel:COLUMN.lag|offset|gain``
+    """``component.parameter``, ``fluid.setting``, ``drive:COLUMN.delay|gain``
+    (transport delay [s] and scale [1] of a driven command or load) or ``channel:COLUMN.lag|offset|gain``
     (first-order sensor lag [s], offset [channel unit], gain of a compared channel)."""
     owner: str
     name: str
@@ -90,8 +91,13 @@ class ParamRef:
         return circuit.component(self.owner).param(self.name).unit
 
     def get(self, circuit: Circuit) -> float:
-        if self.virtual:
-            return {"delay": 0.0, "lag": 0.0, "offset": 0.0, "gain": 1.0}[self.name]
+        if self.virtual:           # as the circuit's channels declare it
+            drive, chans, _ = channel_map(circuit)
+            col = self.owner.partition(":")[2]
+            if self.owner.startswith("drive:"):
+                return float(getattr(drive[col], self.name))
+            lag = {c.column: c.lag for c in chans}.get(col, 0.0)
+            return {"lag": lag, "offset": 0.0, "gain": 1.0}[self.name]
         if self.owner == "fluid":
             return float(getattr(circuit.fluid, self.name))
         return float(circuit.component(self.owner)[self.name])
@@ -145,10 +151,13 @@ class Replay:
         self.measured = {c.column: log.column(c.column) for c in chans}
         self.nominal = np.array([p.get(self.circuit) for p in self.params])
         self.drive = drive
-        self.delay = {col: 0.0 for col in drive}
-        self.sensor = {c.column: {"lag": 0.0, "offset": 0.0, "gain": 1.0} for c in chans}
+        self.delay = {col: d.delay for col, d in drive.items()}
+        self.drive_gain = {col: d.gain for col, d in drive.items()}
+        # the sensor's offset and gain act on top of the channel's declared ones
+        self.sensor = {c.column: {"lag": c.lag, "offset": 0.0, "gain": 1.0} for c in chans}
         self.model = assemble(self.circuit)
         self.runs = 0
+        self._last = None          # (values, channels) of the last run: asked again, reused
 
     # ---- parameters into the assembled model -----------------------------------------
     def _apply(self, values) -> None:
@@ -159,8 +168,9 @@ class Replay:
         for p, v in zip(self.params, values):
             if p.owner.startswith("drive:"):
                 col = p.owner[6:]
-                if v != self.delay[col]:
-                    self.delay[col] = float(v)
+                table = self.delay if p.name == "delay" else self.drive_gain
+                if v != table[col]:
+                    table[col] = float(v)
                     delayed.add(col)
                 continue
             if p.owner.startswith("channel:"):
@@ -169,12 +179,12 @@ class Replay:
             p.set(self.circuit, v)
             touched.add(p.owner)
             reassemble |= p.name in _INITIAL
-        for col in delayed:        # the driven source plays the log column late by the delay
-            comp = self.drive[col]
+        for col in delayed:        # the driven source plays the log column late and scaled
+            comp = self.drive[col].source
             y = self.log.column(col)
             ok = ~np.isnan(y)
             self.circuit.graph.nodes[comp]["component"] = Table.from_arrays(
-                comp, self.t[ok] + self.delay[col], y[ok])
+                comp, self.t[ok] + self.delay[col], self.drive_gain[col] * y[ok])
             touched.add(comp)
         for owner in touched - {"fluid"}:
             c = self.circuit.component(owner)
@@ -201,9 +211,14 @@ class Replay:
                 P[poff[r]:poff[r + 1]] = packed
 
     def run(self, values=None) -> dict[str, np.ndarray]:
-        """Simulated channels {log column: array on the log's time base}."""
+        """Simulated channels {log column: array on the log's time base}. The
+        same values twice in a row (a residual and then the metrics at the
+        optimum) are simulated once."""
         import hydrasim
         if values is not None:
+            key = tuple(float(v) for v in values)
+            if self._last is not None and self._last[0] == key:
+                return {k: v.copy() for k, v in self._last[1].items()}
             self._apply(values)
         self.runs += 1
         result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
@@ -219,19 +234,32 @@ class Replay:
             if sn["lag"] > 0:
                 y = first_order_lag(self.t, y, sn["lag"])
             out[c.column] = sn["gain"] * y + sn["offset"]
+        self._last = (key, {k: v.copy() for k, v in out.items()}) if values is not None \
+            else None
         return out
 
 
-def first_order_lag(t, y, tau):
-    """A sensor with time constant tau [s] reading y(t): exact for y linear
-    between samples (the response to each ramp segment)."""
-    out = np.empty_like(y)
-    out[0] = y[0]
-    dt = np.diff(t)
-    a = np.exp(-dt / tau)
-    b = 1.0 - (tau / dt) * (1.0 - a)          # weight of the segment's end value
-    for k in range(1, len(y)):
-        out[k] = a[k - 1] * out[k - 1] + (1 - a[k - 1] - b[k - 1]) * y[k - 1] + b[k - 1] * y[k]
+def file_values(circuit: Circuit, refs_values) -> list[tuple[str, float, str]]:
+    """(key, value [SI], unit) to write into the circuit file for fitted
+    ``(ParamRef, value)`` pairs: component and fluid parameters as they are, a
+    drive's delay and gain, a compared channel's lag; a fitted sensor gain g
+    and offset o act on the channel's declared reading, g (g0 y + o0) + o, so
+    the file gets gain g g0 and offset g o0 + o."""
+    _, chans, _ = channel_map(circuit)
+    declared = {c.column: c for c in chans}
+    out, sensor = [], {}
+    for ref, v in refs_values:
+        if ref.owner.startswith("channel:") and ref.name in ("gain", "offset"):
+            sensor.setdefault(ref.owner[8:], {})[ref.name] = float(v)
+        else:
+            out.append((ref.key, float(v), ref.unit(circuit)))
+    for col, sv in sensor.items():
+        c = declared[col]
+        g, o = sv.get("gain", 1.0), sv.get("offset", 0.0)
+        if "gain" in sv:
+            out.append((f"channel:{col}.gain", g * c.gain, "1"))
+        if "offset" in sv or c.offset:
+            out.append((f"channel:{col}.offset", g * c.offset + o, "any"))
     return out
 
 

@@ -3,7 +3,9 @@
 Only the fitted values change: each is replaced where it stands in the file
 (its exact character span, found with the YAML composer), or inserted into
 its component's mapping (flow ``{...}`` or block style) when the file left
-it at its default. Comments, order, anchors and formatting stay as written.
+it at its default. A drive's delay or gain and a compared channel's lag,
+offset or gain go into its ``channels`` entry (a scalar entry becomes a flow
+mapping that keeps what it named). Comments, order, anchors and formatting stay as written.
 A comment block at the top records what was fitted, from which logs, with
 the 95 % intervals. The source file itself is never written.
 """
@@ -26,20 +28,28 @@ def _find(mapping: yaml.MappingNode, key: str):
     return None, None
 
 
-def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: str):
-    """(start, end, replacement) for one value."""
-    section = "fluid" if owner == "fluid" else "components"
-    _, sec = _find(root, section)
-    if sec is None and owner == "fluid":
-        end = len(text)
-        pre = "" if text.endswith("\n") else "\n"
-        return (end, end, f"{pre}fluid:\n  {name}: {new}\n")
-    if not isinstance(sec, yaml.MappingNode):
-        raise HydrasimError(f"cannot place {owner}.{name}: no '{section}' mapping in the file")
-    node = sec if owner == "fluid" else _find(sec, owner)[1]
+def _channel_edits(text, root, owner: str, items: list[tuple[str, str]]):
+    """Edits for ``drive:COL`` / ``channel:COL`` settings: into the entry's
+    mapping, or the entry's scalar (the source / trace it names) rewritten
+    as a flow mapping that keeps it."""
+    kind, _, col = owner.partition(":")
+    sub, first = ("drive", "source") if kind == "drive" else ("compare", "trace")
+    _, ch = _find(root, "channels")
+    node = _find(ch, sub)[1] if isinstance(ch, yaml.MappingNode) else None
+    entry = _find(node, col)[1] if isinstance(node, yaml.MappingNode) else None
+    if entry is None:
+        raise HydrasimError(f"cannot place {owner}: no channels.{sub}.{col} in the file")
+    if isinstance(entry, yaml.ScalarNode):
+        body = ", ".join([f"{first}: {text[entry.start_mark.index:entry.end_mark.index]}"] +
+                         [f"{k}: {v}" for k, v in items])
+        return [(entry.start_mark.index, entry.end_mark.index, "{" + body + "}")]
+    return [_into_mapping(text, entry, owner, k, v) for k, v in items]
+
+
+def _into_mapping(text, node, owner, name, new):
+    """(start, end, replacement) setting ``name`` in a mapping node."""
     if not isinstance(node, yaml.MappingNode):
-        raise HydrasimError(f"cannot place {owner}.{name}: component {owner!r} is not a "
-                            "mapping in the file")
+        raise HydrasimError(f"cannot place {owner}.{name}: {owner!r} is not a mapping in the file")
     _, val = _find(node, name)
     if val is not None:
         if not isinstance(val, yaml.ScalarNode):
@@ -55,6 +65,20 @@ def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: st
     return (eol, eol, f"\n{indent}{name}: {new}")
 
 
+def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: str):
+    """(start, end, replacement) for one value."""
+    section = "fluid" if owner == "fluid" else "components"
+    _, sec = _find(root, section)
+    if sec is None and owner == "fluid":
+        end = len(text)
+        pre = "" if text.endswith("\n") else "\n"
+        return (end, end, f"{pre}fluid:\n  {name}: {new}\n")
+    if not isinstance(sec, yaml.MappingNode):
+        raise HydrasimError(f"cannot place {owner}.{name}: no '{section}' mapping in the file")
+    node = sec if owner == "fluid" else _find(sec, owner)[1]
+    return _into_mapping(text, node, owner, name, new)
+
+
 def calibrated_text(text: str, values: list[tuple[str, float, str]], header: list[str]) -> str:
     """``text`` with each (key 'owner.name', value [SI], unit) written in and
     the ``header`` lines prepended as comments."""
@@ -65,9 +89,15 @@ def calibrated_text(text: str, values: list[tuple[str, float, str]], header: lis
     if not isinstance(root, yaml.MappingNode):
         raise HydrasimError("cannot edit the circuit file: the top level is not a mapping")
     edits = []
+    channel: dict[str, list] = {}
     for key, value, unit in values:
         owner, _, name = key.rpartition(".")
-        edits.append(_edits_for(text, root, owner, name, _fmt(value, unit)))
+        if owner.startswith(("drive:", "channel:")):
+            channel.setdefault(owner, []).append((name, _fmt(value, unit)))
+        else:
+            edits.append(_edits_for(text, root, owner, name, _fmt(value, unit)))
+    for owner, items in channel.items():
+        edits += _channel_edits(text, root, owner, items)
     for start, end, new in sorted(edits, key=lambda e: e[0], reverse=True):
         text = text[:start] + new + text[end:]
     return "".join(f"# {h}\n" for h in header) + text

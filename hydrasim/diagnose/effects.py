@@ -21,6 +21,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] |
 | back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
+| command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
 | sensor_offset | each compared channel | ``channel:COLUMN.offset`` |
 | sensor_gain | each compared channel | ``channel:COLUMN.gain`` [1] |
@@ -72,14 +73,29 @@ def _cylinder_groups(circuit: Circuit) -> list[list[str]]:
     return list(groups.values())
 
 
+def _offered(circuit, effect, target, keys, declared, scale, lo, hi, physics) -> Candidate:
+    """An effect at a place: absent (declared 0) it is offered with "off" = 0 and
+    a probe of ``scale``; declared, it is offered as a refit of the declared
+    value (its "off" is that value, the probe twice it): a guessed friction or
+    leakage is as often the model's error as a missing one."""
+    if declared > 0:
+        lo, hi = min(lo, 0.5 * declared), max(hi, 10 * declared)
+        return Candidate(effect, target, [_fp(circuit, keys, lo, hi, declared)], [declared],
+                         [2 * declared], physics + " (the declared value refitted)")
+    return Candidate(effect, target, [_fp(circuit, keys, lo, hi, scale)], [0.0], [scale],
+                     physics)
+
+
 def _cyl_force(c) -> float:
     """A cylinder's force scale [N]: 10 MPa on its cap area."""
     return 1e7 * c.areas()[0]
 
 
 def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Candidate]:
-    """Every effect the circuit could be missing, at every place it could act,
-    skipping effects the circuit already declares (a non-default value)."""
+    """Every effect the circuit could be missing, at every place it could act.
+    Friction, leakage and air the circuit already declares (a non-zero value)
+    are offered as refits of the declared value; a declared dead band is not
+    offered again."""
     out: list[Candidate] = []
     comps = circuit.components
     for names in _cylinder_groups(circuit):
@@ -87,32 +103,28 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
         target = "+".join(names)
         keys = lambda p: [f"{n}.{p}" for n in names]      # noqa: E731
         f = _cyl_force(c)
-        if not c["coulomb_friction"] > 0:
-            out.append(Candidate("coulomb_friction", target, [_fp(
-                circuit, keys("coulomb_friction"), 1e-4 * f, 0.3 * f, 0.01 * f)],
-                [0.0], [0.01 * f], "seal friction: a force step with the sign of the "
-                "velocity; pressure jumps at every reversal, stick at low speed"))
-        if not c["viscous_friction"] > 0:
-            b = f / 0.5                                   # N per (m/s): f at 0.5 m/s
-            out.append(Candidate("viscous_friction", target, [_fp(
-                circuit, keys("viscous_friction"), 1e-4 * b, 0.5 * b, 0.01 * b)],
-                [0.0], [0.01 * b], "viscous friction: a force proportional to velocity; "
-                "damps the oil-column ringing"))
-        if not c["leakage"] > 0:
-            k = 1e-11 * (c.areas()[0] / 5e-3)             # scaled by size
-            out.append(Candidate("internal_leakage", target, [_fp(
-                circuit, keys("leakage"), 1e-4 * k, 100 * k, k)], [0.0], [k],
-                "leakage across the piston: flow proportional to the chamber pressure "
-                "difference; drift under load, chamber pressures pulled together"))
+        b = f / 0.5                                       # N per (m/s): f at 0.5 m/s
+        k = 1e-11 * (c.areas()[0] / 5e-3)                 # scaled by size
+        for effect, p, scale, lo, hi, physics in (
+                ("coulomb_friction", "coulomb_friction", 0.01 * f, 1e-4 * f, 0.3 * f,
+                 "seal friction: a force step with the sign of the velocity; pressure "
+                 "jumps at every reversal, stick at low speed"),
+                ("viscous_friction", "viscous_friction", 0.01 * b, 1e-4 * b, 0.5 * b,
+                 "viscous friction: a force proportional to velocity; damps the "
+                 "oil-column ringing"),
+                ("internal_leakage", "leakage", k, 1e-4 * k, 100 * k,
+                 "leakage across the piston: flow proportional to the chamber pressure "
+                 "difference; drift under load, chamber pressures pulled together")):
+            out.append(_offered(circuit, effect, target, keys(p), c[p], scale, lo, hi, physics))
     for name, c in comps.items():
         t = c.type_name
-        if t == "fixed_pump" and not c["leakage"] > 0:
+        if t == "fixed_pump":
             q = c["displacement"] * (c["speed"] if math.isfinite(c["speed"]) else 157.0)
             k = 0.05 * q / 2e7                                # 5 % of flow at 20 MPa
-            out.append(Candidate("pump_leakage", name, [_fp(
-                circuit, [f"{name}.leakage"], 1e-3 * k, 20 * k, k)], [0.0], [k],
-                "pump volumetric loss: delivered flow falls with pressure; slower "
-                "actuators under load"))
+            out.append(_offered(circuit, "pump_leakage", name, [f"{name}.leakage"],
+                                c["leakage"], k, 1e-3 * k, 20 * k,
+                                "pump volumetric loss: delivered flow falls with pressure; "
+                                "slower actuators under load"))
         elif t == "servo_valve":
             stroke = c["spool_stroke"]
             keys = [f"{name}.overlap_{e}" for e in ("PA", "PB", "AT", "BT")]
@@ -149,11 +161,10 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             [comps[hoses[0]]["wall_bulk_modulus"]], [3e8],
             "softer hoses: a lower oil-column frequency and slower pressure rise"))
     fl = circuit.fluid
-    if not fl.air_fraction > 0:
-        out.append(Candidate("entrained_air", "fluid", [_fp(
-            circuit, ["fluid.air_fraction"], 1e-4, 0.1, 0.005)], [0.0], [0.005],
-            "air in the oil: soft at low pressure, stiff at high; slow pressure rise "
-            "from low pressure, ringing lower and pressure-dependent"))
+    out.append(_offered(circuit, "entrained_air", "fluid", ["fluid.air_fraction"],
+                        fl.air_fraction, 0.005, 1e-4, 0.1,
+                        "air in the oil: soft at low pressure, stiff at high; slow pressure "
+                        "rise from low pressure, ringing lower and pressure-dependent"))
     out.append(Candidate("bulk_modulus", "fluid", [_fp(
         circuit, ["fluid.bulk_modulus"], 0.2 * fl.bulk_modulus, 1.5 * fl.bulk_modulus,
         0.7 * fl.bulk_modulus)], [fl.bulk_modulus], [0.7 * fl.bulk_modulus],
@@ -164,6 +175,10 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             circuit, [f"drive:{col}.delay"], 0.0, 0.5, 0.02)], [0.0], [0.02],
             "transport delay between the logged command and the valve: everything "
             "happens late by the same time"))
+        out.append(Candidate("command_gain", col, [_fp(
+            circuit, [f"drive:{col}.gain"], 0.01, 100.0, 1.0)], [1.0], [1.05],
+            "the logged command (or load) reaches the circuit scaled: a calibration "
+            "error of the command signal, the valve's gain, or a logged force's scale"))
     compare = [str(k) for k in (ch.get("compare") or {})]
     for col in (channels or compare):
         out.append(Candidate("sensor_lag", col, [_fp(

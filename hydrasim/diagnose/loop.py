@@ -13,7 +13,10 @@ One round:
    ``d`` it makes to the traces; its evidence is the share of the residual
    that change can remove to first order, ``max(0, -d.e)^2 / (|d|^2 |e|^2)``
    (the score test of adding the parameter: a change along the residual
-   scores 1, an unrelated one 0). Probes run in parallel processes; timing
+   scores 1, an unrelated one 0); an effect that can act either way (its
+   "off" value inside its bounds: a gain, a stiffness, a refitted declared
+   value) scores ``(d.e)^2 / (|d|^2 |e|^2)`` and is then fitted from the
+   probe mirrored through "off". Probes run in parallel processes; timing
    effects (command delay, sensor lag), whose cost is multimodal (a delay of
    one ringing period fits the ringing again), are probed on a coarse grid
    and a fine one (2.5 ms) around the lags the residual signatures show
@@ -61,6 +64,8 @@ class Round:
     accepted: str | None
     signatures: dict[str, list[tuple[str, float]]]    # channel -> strongest correlations
     lags: dict[str, float]
+    wall_evidence: float = 0.0                        # [s] residual, signatures, probes
+    wall_fits: float = 0.0                            # [s] the candidates' fits
 
 
 @dataclass
@@ -92,8 +97,7 @@ def _residual_job(args):
     circuit, logs, groups, values, channels, rtol, *window = args
     rs = ReplaySet(circuit, logs, groups, channels, None, rtol)
     if window and window[0] > 0:       # (full, averaged over the window)
-        r = rs.residual(values)
-        return None if r is None else (r, rs.residual(values, window[0]))
+        return rs.residuals(values, window[0])
     return rs.residual(values)
 
 
@@ -103,10 +107,29 @@ def _fit_job(args):
                      holdout=holdout, coarse=coarse)
 
 
-def _score(d, e) -> float:
-    """Share of |e|^2 that a step along d removes to first order."""
+def _score(d, e, two_sided: bool = False) -> tuple[float, int]:
+    """Share of |e|^2 that a step along d removes to first order, and the
+    step's direction (+1: along d). A one-sided effect (its "off" value at a
+    bound: a friction cannot be negative) scores 0 when d makes e worse; a
+    two-sided one (a gain, a stiffness, a refitted declared value) scores the
+    step against d as well."""
     dd, ee = float(np.dot(d, d)), float(np.dot(e, e))
-    return max(0.0, -float(np.dot(d, e))) ** 2 / (dd * ee) if dd > 0 and ee > 0 else 0.0
+    if not (dd > 0 and ee > 0):
+        return 0.0, 1
+    de = float(np.dot(d, e))
+    if de <= 0:
+        return de * de / (dd * ee), 1
+    return (de * de / (dd * ee), -1) if two_sided else (0.0, 1)
+
+
+def _two_sided(c: Candidate) -> bool:
+    return all(p.lo < off < p.hi for p, off in zip(c.params, c.off))
+
+
+def _mirrored(c: Candidate) -> list[float]:
+    """The probe reflected through "off" (in the fit's scaled coordinates)."""
+    return [p.from_u(min(max(2 * p.to_u(off) - p.to_u(v), p.u_bounds()[0]), p.u_bounds()[1]))
+            for p, off, v in zip(c.params, c.off, c.probe)]
 
 
 def _with_nominal(p: FitParam, v: float) -> FitParam:
@@ -162,6 +185,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
         while len(accepted) < max_effects:
+            t_round = time.perf_counter()
             sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
             # probes and their reference run at the circuit's own tolerance (an effect's
             # change is far above that solver error); fits run at rtol
@@ -216,12 +240,16 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                 # the better of the full residual and the one averaged over the coarse
                 # window (a stiffness or air probe shifts the ringing's phase: its full
                 # change is not along the residual even when its slow change is)
-                s = max(_score(r[0] - e, e), _score(r[1] - e_smooth, e_smooth))
+                ts = _two_sided(c)
+                s, way = max(_score(r[0] - e, e, ts), _score(r[1] - e_smooth, e_smooth, ts))
+                if way < 0:               # the residual asks for the other direction
+                    c.probe = _mirrored(c)
                 evidence.append((c, s))
             evidence.sort(key=lambda ce: -ce[1])
             tried = []
             best = None
             chosen = [(c, sc) for c, sc in evidence[:top_k] if sc >= min_evidence]
+            t_fits = time.perf_counter()
             # the candidates are fitted side by side, one process each (a fit of one
             # parameter has a single Jacobian column: nothing to share out inside it)
             fit_jobs = [(circuit, fit_logs,
@@ -255,7 +283,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                     rejected.add(t_["name"])
             rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
                 {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
-                best[0].name if best else None, sigs, lags))
+                best[0].name if best else None, sigs, lags, t_fits - t_round,
+                time.perf_counter() - t_fits))
             if best is None:
                 break
             c, entry = best
@@ -283,7 +312,7 @@ def _base_runs(circuit, logs, params, values, channels, rtol):
 def _sensor_residual(bases, c: Candidate, v: float, window: float):
     """(full, window-averaged) normalised residual with sensor effect c at value v
     applied to the base runs (the order of :func:`hydrasim.calibration.fit._residual`)."""
-    from hydrasim.calibration.replay import first_order_lag
+    from hydrasim.compare import first_order_lag
     full, smooth = [], []
     for rp, sim in bases:
         for col, y in sim.items():

@@ -28,6 +28,8 @@ def text(d: Diagnosis) -> str:
                        f"{why}: {verdict}")
         if r.accepted is None:
             out.append("  nothing improves the holdout logs enough: stop")
+        out.append(f"  ({r.wall_evidence:.1f} s for the evidence, {r.wall_fits:.1f} s for "
+                   "the fits)")
     out.append("")
     out.append("effects added: " + (", ".join(d.accepted) or "none"))
     out.append("")

@@ -26,15 +26,15 @@ def command_b(t):
 def make_log(path, truth: dict[str, float], noise: float = 0.01, seed: int = 1,
              t_end: float = 4.0, dt: float = 0.005, circuit=CIRCUIT, cmd=command):
     """Write a log CSV at ``path`` from ``circuit`` with ``truth`` values
-    ({'cyl.coulomb_friction': 800, 'drive:cmd.delay': 0.03,
+    ({'cyl.coulomb_friction': 800, 'drive:cmd.delay': 0.03, 'drive:cmd.gain': 1.2,
     'channel:cyl.p_cap.lag': 0.02, ...}); noise: fraction of each channel's range."""
-    from hydrasim.calibration.replay import first_order_lag
+    from hydrasim.compare import first_order_lag
     c = hydrasim.load_circuit(circuit)
-    delay, lags = 0.0, {}
+    delay, gain, lags = 0.0, 1.0, {}
     for key, v in truth.items():
         comp, _, name = key.rpartition(".")
         if comp.startswith("drive:"):
-            delay = v
+            delay, gain = (v, gain) if name == "delay" else (delay, v)
         elif comp.startswith("channel:"):
             lags[comp[8:]] = v
         elif comp == "fluid":
@@ -43,7 +43,7 @@ def make_log(path, truth: dict[str, float], noise: float = 0.01, seed: int = 1,
             c.component(comp).values[name] = v
     t = np.arange(0.0, t_end + dt / 2, dt)
     u = cmd(t)
-    c.graph.nodes["cmd"]["component"] = Table.from_arrays("cmd", t + delay, u)
+    c.graph.nodes["cmd"]["component"] = Table.from_arrays("cmd", t + delay, gain * u)
     r = hydrasim.simulate(c, t_end=t_end, output_step=dt)
     rng = np.random.default_rng(seed)
     cols = {"cyl.x [m]": r["cyl.x"], "cyl.p_cap [Pa]": r["cyl.p_cap"],

@@ -77,6 +77,38 @@ def test_calibrated_file_keeps_the_users_text(tmp_path):
     assert c.component("load")["viscous_friction"] == 12.5
 
 
+def test_replay_settings_written_into_the_file_reproduce_the_fitted_replay(logs):
+    """A command delay and gain, a sensor lag, offset and gain (parameters of
+    the replay) go into the file's channels section; the file loaded again
+    replays exactly what the fit replayed with those values."""
+    from hydrasim.calibration.replay import file_values
+    from hydrasim.compare import channel_map
+    c = hydrasim.load_circuit(CIRCUIT)
+    keys = ["drive:cmd.delay", "drive:cmd.gain", "channel:cyl.p_cap.lag",
+            "channel:cyl.p_cap.offset", "channel:cyl.p_cap.gain", "channel:cyl.x.offset"]
+    values = [0.012, 0.9, 0.02, 1.5e5, 1.04, -2e-3]
+    refs = [ParamRef.parse(k, c) for k in keys]
+    fitted = Replay(c, logs[0], refs, rtol=1e-8).run(values)
+    new = calibrated_text(CIRCUIT.read_text(), file_values(c, list(zip(refs, values))), [])
+    assert "cmd: {source: cmd, delay: 0.012 s, gain: 0.9}" in new
+    assert "cyl.p_cap: {trace: cyl.p_cap, lag: 0.02 s, gain: 1.04, offset: 150000}" in new
+    c2 = hydrasim.loads_circuit(new, str(CIRCUIT))
+    drive, chans, _ = channel_map(c2)
+    assert (drive["cmd"].delay, drive["cmd"].gain) == (0.012, 0.9)
+    assert [ch.lag for ch in chans if ch.column == "cyl.p_cap"] == [0.02]
+    replayed = Replay(c2, logs[0], [], rtol=1e-8).run()
+    for col in fitted:
+        assert np.max(np.abs(fitted[col] - replayed[col])) <= 1e-9 * np.ptp(fitted[col]), col
+    # and the fit starts from what the file declares
+    assert [r.get(c2) for r in refs[:3]] == [0.012, 0.9, 0.02]
+
+
+def test_bad_channel_settings_are_explained():
+    text = CIRCUIT.read_text().replace("    cmd: cmd", "    cmd: {source: cmd, delai: 2 ms}")
+    with pytest.raises(HydrasimError, match="delai.*delay"):
+        Replay(hydrasim.loads_circuit(text, "x.yaml"), None, [])
+
+
 def test_bad_requests_are_explained():
     c = hydrasim.load_circuit(CIRCUIT)
     with pytest.raises(HydrasimError, match="did you mean 'coulomb_friction'"):

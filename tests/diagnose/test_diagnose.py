@@ -23,6 +23,7 @@ CASES = {   # effect: (truth, the candidate that must win, its true value)
     "valve_dead_band": (OVERLAP, "valve_dead_band(valve)", 1e-4),
     "command_delay": ({"drive:cmd.delay": 0.05}, "command_delay(cmd)", 0.05),
     "sensor_lag": ({"channel:cyl.p_cap.lag": 0.03}, "sensor_lag(cyl.p_cap)", 0.03),
+    "command_gain": ({"drive:cmd.gain": 0.8}, "command_gain(cmd)", 0.8),
 }
 
 
@@ -56,6 +57,31 @@ def test_diagnose_adds_nothing_to_a_clean_model(tmp_path):
     assert d.accepted == []
     assert len(d.rounds) == 1 and d.rounds[0].accepted is None
     assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout))
+
+
+def declaring(friction: float):
+    c = hydrasim.load_circuit(CIRCUIT)
+    c.component("cyl").values["coulomb_friction"] = friction
+    return c
+
+
+def test_diagnose_refits_a_declared_friction_that_is_wrong(tmp_path):
+    """The circuit declares 300 N of seal friction, the machine has 1500 N: the
+    declared value is offered as a refit and corrected."""
+    fit, hold = logs_with(tmp_path, {"cyl.coulomb_friction": 1500.0})
+    d = diagnose(declaring(300.0), [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == "coulomb_friction(cyl)", \
+        [r.evidence[:3] for r in d.rounds]
+    assert d.effects[0].off == [300.0]
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(1500.0, rel=0.15)
+    assert nrmse(d.after_holdout) <= 0.5 * nrmse(d.before_holdout)
+
+
+def test_diagnose_keeps_a_declared_friction_that_is_right(tmp_path):
+    fit, hold = logs_with(tmp_path, {"cyl.coulomb_friction": 1500.0})
+    d = diagnose(declaring(1500.0), [fit], [hold], workers=2)
+    assert d.accepted == [], [r.fitted for r in d.rounds]
 
 
 def test_diagnose_on_the_command_line_writes_report_plots_and_circuit(tmp_path):
