@@ -65,6 +65,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     d = diagnose(circuit, fit, hold, baseline=baseline, rtol=1e-6)
     print(report.text(d))
+    for p, v, (a, b) in zip(d.params, d.values, d.ci95):
+        print(f"  {p.key} = {v:.5g} [{a:.5g} .. {b:.5g}] {p.unit}")
     print(f"\n{time.perf_counter() - t0:.0f} s")
     # the diagnosed model on the whole held-out 1 A chirp (the comparison:
     # a fitted second-order transfer function reaches NRMSE 1.7 %, R 0.9992)

@@ -1,0 +1,46 @@
+"""The MTS rig's real chirps (issue 6): the effects ``diagnose`` adds to the
+servo-loop circuit (examples/diagnose_mts.py: a slower spool and a smaller
+effect of the measured damper force; 197 s, so not run here) are fitted
+with the loop gain on the 0 A windows, and on the whole held-out 1 A chirp
+the circuit must do better than the issue's fitted second-order transfer
+function (NRMSE 1.7 %, R 0.9992) and than the calibrated baseline."""
+import importlib.util
+
+import hydrasim
+from hydrasim.calibration import calibrate, fit_params
+from hydrasim.calibration.fit import ReplaySet
+from hydrasim.fielddata import read_log
+from tests.conftest import ROOT, shared
+
+TF_NRMSE, TF_R = 0.017, 0.9992          # the issue's second-order transfer function, 1 A chirp
+
+
+def _windows(log):
+    spec = importlib.util.spec_from_file_location("diagnose_mts",
+                                                  ROOT / "examples" / "diagnose_mts.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return [mod.window(log, s, 3.0, 0.3) for s in (6.0, 26.0, 46.0)]
+
+
+def test_the_diagnosed_effects_beat_the_transfer_function_on_the_held_out_chirp():
+    data = shared("data/mts-actuator/chirp_0A.csv").parent
+    circuit = hydrasim.load_circuit(ROOT / "circuits" / "mts_actuator.yaml")
+    fit = _windows(read_log(data / "chirp_0A.csv"))
+    whole = read_log(data / "chirp_1A.csv")
+    scores = {}
+    for label, spec in (("baseline", {"pid.kp": (20.0, 2000.0)}),
+                        ("diagnosed", {"pid.kp": (20.0, 2000.0),
+                                       "valve.natural_frequency": (2.0, 100.0),
+                                       "drive:force.gain": (0.01, 100.0)})):
+        params = fit_params(circuit, spec)
+        cal = calibrate(circuit, fit, params, rtol=1e-6, workers=2)
+        rs = ReplaySet(circuit, [whole], [p.refs for p in params], ["x_meas"], None, 1e-6)
+        scores[label] = (rs.metrics(cal.values)[0], dict(zip(spec, cal.values)))
+    base, (diag, values) = scores["baseline"][0], scores["diagnosed"]
+    assert diag.nrmse < TF_NRMSE and diag.r > TF_R, (diag.nrmse, diag.r, values)
+    assert diag.nrmse < 0.8 * base.nrmse and diag.r > base.r
+    # the valve is slower than the declared 100 Hz, and the damper force acts far
+    # less than on the guessed 10 cm^2 piston (see docs/diagnose.md)
+    assert 40.0 < values["valve.natural_frequency"] < 80.0
+    assert values["drive:force.gain"] < 0.3
