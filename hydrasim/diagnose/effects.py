@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from hydrasim.calibration.fit import FitParam
 from hydrasim.calibration.replay import ParamRef
 from hydrasim.circuit import Circuit
+from hydrasim.compare import channel_map
 
 
 @dataclass
@@ -93,8 +94,8 @@ def _cyl_force(c) -> float:
 
 def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Candidate]:
     """Every effect the circuit could be missing, at every place it could act.
-    Friction, leakage and air the circuit already declares (a non-zero value)
-    are offered as refits of the declared value; a declared dead band is not
+    Friction, leakage, air and sensor lag the circuit already declares (a
+    non-zero value) are offered as refits of the declared value; a declared dead band is not
     offered again."""
     out: list[Candidate] = []
     comps = circuit.components
@@ -179,11 +180,12 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             circuit, [f"drive:{col}.gain"], 0.01, 100.0, 1.0)], [1.0], [1.05],
             "the logged command (or load) reaches the circuit scaled: a calibration "
             "error of the command signal, the valve's gain, or a logged force's scale"))
-    compare = [str(k) for k in (ch.get("compare") or {})]
-    for col in (channels or compare):
-        out.append(Candidate("sensor_lag", col, [_fp(
-            circuit, [f"channel:{col}.lag"], 0.0, 0.5, 0.02)], [0.0], [0.02],
-            "slow sensor or filter: the measurement is a smoothed, late copy"))
+    _, chans, _ = channel_map(circuit)
+    declared_lag = {c.column: c.lag for c in chans}
+    for col in (channels or list(declared_lag)):
+        out.append(_offered(circuit, "sensor_lag", col, [f"channel:{col}.lag"],
+                            declared_lag.get(col, 0.0), 0.02, 0.0, 0.5,
+                            "slow sensor or filter: the measurement is a smoothed, late copy"))
         out.append(Candidate("sensor_offset", col, [_fp(
             circuit, [f"channel:{col}.offset"], -1e30, 1e30, 0.0)], [0.0], [None],
             "sensor offset: a constant difference"))

@@ -209,8 +209,10 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                     for m in near:
                         vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
                     grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
-                if c.effect.startswith("sensor_"):
+                if c.effect.startswith("sensor_") and not (c.effect == "sensor_lag" and
+                                                           c.off[0] > 0):
                     # a sensor effect acts on the simulated reading only: no new simulation
+                    # (a declared lag is in the base runs already: its refit is simulated)
                     if bases is None:
                         bases = _base_runs(circuit, fit_logs, params, values, channels,
                                            probe_rtol)

@@ -84,6 +84,22 @@ def test_diagnose_keeps_a_declared_friction_that_is_right(tmp_path):
     assert d.accepted == [], [r.fitted for r in d.rounds]
 
 
+def test_diagnose_refits_a_declared_sensor_lag_that_is_wrong(tmp_path):
+    """The circuit reads the cap pressure through a declared 10 ms lag, the
+    sensor has 30 ms: the declared lag is refitted."""
+    fit, hold = logs_with(tmp_path, {"channel:cyl.p_cap.lag": 0.03})
+    c = hydrasim.load_circuit(CIRCUIT)
+    c.channels["compare"]["cyl.p_cap"] = {"trace": "cyl.p_cap", "lag": "10 ms"}
+    d = diagnose(c, [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == "sensor_lag(cyl.p_cap)", \
+        [r.evidence[:3] for r in d.rounds]
+    assert d.effects[0].off == [0.01]
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(0.03, rel=0.15)
+    # the declared 10 ms was part of the way (holdout 1.75 %): down to the 1 % noise
+    assert nrmse(d.after_holdout) < 0.0105 < nrmse(d.before_holdout)
+
+
 def test_diagnose_on_the_command_line_writes_report_plots_and_circuit(tmp_path):
     import shutil
     import subprocess
