@@ -136,3 +136,26 @@ def test_calibrate_on_the_command_line(tmp_path, logs):
     c = hydrasim.load_circuit(out)
     assert c.component("cyl")["coulomb_friction"] != 300.0
     assert out.read_text().startswith("# calibrated by hydrasim")
+
+
+def test_a_fitted_command_delay_is_written_into_the_channels_on_the_command_line(tmp_path):
+    """calibrate --fit drive:cmd.delay from a declared 35 ms: the written file plays
+    the command late by the fitted delay. (The fit is local: its cost is
+    multimodal in a delay, from 0 or 20 ms it ends at 0 or 19 ms; diagnose
+    starts timing effects from a grid for that reason.)"""
+    from hydrasim.compare import channel_map
+    log = make_log(tmp_path / "late.csv", {**TRUTH, "drive:cmd.delay": 0.04}, noise=0.01, seed=3)
+    circuit = tmp_path / "lift.yaml"
+    circuit.write_text(CIRCUIT.read_text()
+                       .replace("coulomb_friction: 300 N", "coulomb_friction: 800 N")
+                       .replace("viscous_friction: 2000 N*s/m", "viscous_friction: 6000 N*s/m")
+                       .replace("leakage: 1e-13", "leakage: 3e-12")
+                       .replace("    cmd: cmd", "    cmd: {source: cmd, delay: 35 ms}"))
+    out = tmp_path / "lift.calibrated.yaml"
+    p = subprocess.run([sys.executable, "-m", "hydrasim.cli", "calibrate", str(circuit), str(log),
+                        "--fit", "drive:cmd.delay=0..0.1 s", "--workers", "1", "-o", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    drive, _, _ = channel_map(hydrasim.load_circuit(out))
+    assert drive["cmd"].source == "cmd"
+    assert drive["cmd"].delay == pytest.approx(0.04, rel=0.02)      # from 35 ms to the truth
