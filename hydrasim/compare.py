@@ -51,9 +51,6 @@ class Drive:
     delay: float = 0.0
     gain: float = 1.0
 
-    def __str__(self) -> str:
-        return self.source
-
 
 @dataclass
 class Metrics:

@@ -1,6 +1,7 @@
 """Shared helpers: build circuits from YAML text, find shared data."""
 from __future__ import annotations
 
+import importlib.util
 import os
 import pathlib
 import textwrap
@@ -29,6 +30,14 @@ def shared(path: str) -> pathlib.Path:
     if not p.exists():
         pytest.skip(f"shared data {p} not present (the team's ../shared folder is needed)")
     return p
+
+
+def example(name: str):
+    """The script examples/NAME.py, imported as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 #: component types simulated by the suite so far (see tests/test_registry.py)

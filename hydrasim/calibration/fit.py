@@ -169,6 +169,19 @@ def averaged(r: np.ndarray, window: float, dt: float) -> np.ndarray:
     return np.convolve(r, np.full(n, 1.0 / n), mode="same")
 
 
+def residual_pair(runs, window: float) -> tuple[np.ndarray, np.ndarray]:
+    """(full, averaged over ``window`` [s]) normalised residuals of
+    ``[(replay, simulated channels)]``, concatenated log by log, channel by
+    channel (the residual's order everywhere)."""
+    full, smooth = [], []
+    for rp, sim in runs:
+        for col, y in sim.items():
+            r = normalised_residual(rp, col, y)
+            full.append(r)
+            smooth.append(averaged(r, window, rp.log.dt) if window > 0 else r)
+    return np.concatenate(full), np.concatenate(smooth)
+
+
 class ReplaySet:
     """Replays of several logs with the same fitted parameters: the
     normalised residual and the metrics at a parameter vector.
@@ -201,19 +214,15 @@ class ReplaySet:
     def residuals(self, x, window: float) -> tuple[np.ndarray, np.ndarray] | None:
         """(full, averaged over ``window`` [s]) normalised residuals at x, from
         one simulation per log (None if the model cannot run there)."""
-        full, smooth = [], []
         xf = self.flat(x)
+        runs = []
         for rp in self.replays:
             try:
-                sim = rp.run(xf)
+                runs.append((rp, rp.run(xf)))
             except HydrasimError as exc:
                 self.last_error = str(exc)
                 return None
-            for col, y in sim.items():
-                r = normalised_residual(rp, col, y)
-                full.append(r)
-                smooth.append(averaged(r, window, rp.log.dt) if window > 0 else r)
-        return np.concatenate(full), np.concatenate(smooth)
+        return residual_pair(runs, window)
 
     def metrics(self, x) -> list:
         """R, RMSE, NRMSE, max error per log and channel at x (phase = log name)."""

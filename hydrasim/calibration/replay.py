@@ -33,8 +33,9 @@ CHANNEL_PARAMS = {"lag": "s", "offset": "any", "gain": "1"}   # channel:COLUMN.l
 @dataclass(frozen=True)
 class ParamRef:
     """``component.parameter``, ``fluid.setting``, ``drive:COLUMN.delay|gain``
-    (transport delay [s] and scale [1] of a driven command or load) or ``channel:COLUMN.lag|offset|gain``
-    (first-order sensor lag [s], offset [channel unit], gain of a compared channel)."""
+    (transport delay [s] and scale [1] of a driven command or load) or
+    ``channel:COLUMN.lag|offset|gain`` (first-order sensor lag [s], offset
+    [channel unit], gain of a compared channel)."""
     owner: str
     name: str
 

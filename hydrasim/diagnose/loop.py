@@ -47,8 +47,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hydrasim.calibration.fit import (FitParam, ReplaySet, averaged, calibrate,
-                                      normalised_residual)
+from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate, residual_pair
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import signature, strongest
@@ -313,22 +312,17 @@ def _base_runs(circuit, logs, params, values, channels, rtol):
 
 def _sensor_residual(bases, c: Candidate, v: float, window: float):
     """(full, window-averaged) normalised residual with sensor effect c at value v
-    applied to the base runs (the order of :func:`hydrasim.calibration.fit._residual`)."""
+    applied to the base runs' readings."""
     from hydrasim.compare import first_order_lag
-    full, smooth = [], []
-    for rp, sim in bases:
-        for col, y in sim.items():
-            if col == c.target:
-                if c.effect == "sensor_lag":
-                    y = first_order_lag(rp.t, y, v) if v > 0 else y
-                elif c.effect == "sensor_offset":
-                    y = y + v
-                else:
-                    y = v * y
-            r = normalised_residual(rp, col, y)
-            full.append(r)
-            smooth.append(averaged(r, window, rp.log.dt))
-    return np.concatenate(full), np.concatenate(smooth)
+
+    def read(rp, col, y):
+        if col != c.target:
+            return y
+        if c.effect == "sensor_lag":
+            return first_order_lag(rp.t, y, v) if v > 0 else y
+        return y + v if c.effect == "sensor_offset" else v * y
+    return residual_pair([(rp, {col: read(rp, col, y) for col, y in sim.items()})
+                          for rp, sim in bases], window)
 
 
 def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:

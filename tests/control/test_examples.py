@@ -1,18 +1,9 @@
 """The control-tuning example scripts of examples/ run and show what they
 say (issue 7)."""
-import importlib.util
-
 import numpy as np
 import pytest
 
-from tests.conftest import ROOT, shared
-
-
-def example(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from tests.conftest import example, shared
 
 
 def test_servo_position_tuning_meets_its_specs_in_nonlinear_simulation(tmp_path, capsys):

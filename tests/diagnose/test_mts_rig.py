@@ -4,23 +4,18 @@ effect of the measured damper force; 197 s, so not run here) are fitted
 with the loop gain on the 0 A windows, and on the whole held-out 1 A chirp
 the circuit must do better than the issue's fitted second-order transfer
 function (NRMSE 1.7 %, R 0.9992) and than the calibrated baseline."""
-import importlib.util
-
 import hydrasim
 from hydrasim.calibration import calibrate, fit_params
 from hydrasim.calibration.fit import ReplaySet
 from hydrasim.fielddata import read_log
-from tests.conftest import ROOT, shared
+from tests.conftest import ROOT, example, shared
 
 TF_NRMSE, TF_R = 0.017, 0.9992          # the issue's second-order transfer function, 1 A chirp
 
 
 def _windows(log):
-    spec = importlib.util.spec_from_file_location("diagnose_mts",
-                                                  ROOT / "examples" / "diagnose_mts.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return [mod.window(log, s, 3.0, 0.3) for s in (6.0, 26.0, 46.0)]
+    window = example("diagnose_mts").window
+    return [window(log, s, 3.0, 0.3) for s in (6.0, 26.0, 46.0)]
 
 
 def test_the_diagnosed_effects_beat_the_transfer_function_on_the_held_out_chirp():
