@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import time as _time
 from dataclasses import dataclass, field
 
@@ -255,6 +256,49 @@ def apply_initial(circuit: Circuit, log: Log, ref: str) -> None:
                                             "sample by channels.initial)", Location(log.path, 2))])
 
 
+def log_terrain(log: Log) -> tuple[np.ndarray, np.ndarray] | None:
+    """The terrain the log's meta records (``terrain_before_m.points_x_z``,
+    machine frame, [m]), or None when it records none."""
+    terrain = (log.meta or {}).get("terrain_before_m")
+    if not terrain:
+        return None
+    where = Location(re.sub(r"\.csv$", "", log.path or "log") + ".meta.yaml")
+    pts = terrain.get("points_x_z") if isinstance(terrain, dict) else None
+    try:
+        arr = np.array(pts, float)
+        ok = arr.ndim == 2 and arr.shape[1] == 2 and len(arr) >= 2 and np.all(np.isfinite(arr))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or np.any(np.diff(arr[:, 0]) <= 0):
+        raise HydrasimError([Diagnostic(
+            "terrain_before_m.points_x_z must be a list of at least two [x, z] points [m] "
+            f"with x increasing; found {pts!r}", where,
+            "write it as points_x_z: [[-2.0, 0.0], [14.0, 0.0]]")])
+    return arr[:, 0], arr[:, 1]
+
+
+def apply_terrain(circuit: Circuit, log: Log) -> list[str]:
+    """Give every soil model of the circuit the terrain the log was dug in (its
+    meta's ``terrain_before_m``): the same machine works a level site one day
+    and stands at a pit's edge the next, and a circuit holds one terrain.
+    Returns a note per soil model changed."""
+    found = log_terrain(log)
+    if found is None:
+        return []
+    notes = []
+    for name, c in circuit.components.items():
+        if c.type_name != "fee_soil":
+            continue
+        tx, tz = found
+        if np.array_equal(np.asarray(c["terrain_x"], float), tx) and \
+                np.array_equal(np.asarray(c["terrain_z"], float), tz):
+            continue
+        c.values["terrain_x"], c.values["terrain_z"] = tx.copy(), tz.copy()
+        notes.append(f"{name}: terrain from the log's meta ({len(tx)} points, "
+                     f"z {tz.min():.2f} .. {tz.max():.2f} m)")
+    return notes
+
+
 def metrics(t, sim, meas, channel, unit, phase="all") -> Metrics:
     ok = np.isfinite(sim) & np.isfinite(meas)
     s, m, tt = sim[ok], meas[ok], t[ok]
@@ -274,16 +318,15 @@ def dig_phases(circuit: Circuit, log: Log, t) -> list[tuple[str, np.ndarray]]:
     """For an excavator with a measured terrain (meta ``terrain_before_m``):
     'in soil' where the tooth tip, placed by the logged joint angles, is below
     the terrain, 'free' elsewhere. Nothing when the log never digs."""
-    terrain = (log.meta or {}).get("terrain_before_m") or {}
-    pts = terrain.get("points_x_z") if isinstance(terrain, dict) else None
+    found = log_terrain(log)
     cols = [f"{j}.angle" for j in ("boom", "arm", "bucket")]
-    if not pts or not all(c in log for c in cols):
+    if found is None or not all(c in log for c in cols):
         return []
     lk = next((c.linkage for c in circuit.components.values()
                if getattr(c, "linkage", None) is not None), None)
     if lk is None:
         return []
-    px, pz = np.array(pts, float).T
+    px, pz = found
     q = np.column_stack([log.column(c) for c in cols])
     below = np.zeros(len(t), bool)
     for k in range(len(t)):
@@ -303,6 +346,7 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
     drive, channels, ref = channel_map(circuit)
     apply_drive(circuit, log, drive)
     apply_initial(circuit, log, ref)
+    terrain_notes = apply_terrain(circuit, log)
     missing = [c.column for c in channels if c.column not in log]
     if missing:
         raise HydrasimError([Diagnostic(
@@ -315,7 +359,7 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
                                progress=progress, solver=solver)
     timing["solve"] = _time.perf_counter() - t0
     sim, meas, units = {}, {}, {}
-    notes = []
+    notes = list(terrain_notes)
     bad_units = []
     for c in channels:
         try:

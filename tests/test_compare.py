@@ -138,3 +138,31 @@ def test_unit_of_a_compared_column_must_fit_its_trace(tmp_path):
     with pytest.raises(HydrasimError) as e:
         compare.compare(circuit(CIRCUIT), read_log(bad))
     assert "is in [mm]" in str(e.value) and "[Pa]" in str(e.value)
+
+
+def test_a_soil_circuit_digs_in_the_terrain_of_each_log(tmp_path):
+    """boom_updown was logged at a pit's edge (its meta: ground at z = 0 to
+    x = 1.0 m, then 12 m down); the soil circuit's own terrain is a level
+    site. Replayed with the log's terrain the tooth never touches soil (its
+    lowest point is 1.6 m below z = 0, beyond the edge); the same log without
+    its meta digs through the level site the circuit declares."""
+    import shutil
+    soil = ROOT / "circuits" / "excavator_20t_soil.yaml"
+    log = ROOT / "data" / "excavator-field" / "boom_updown.csv"
+    cmp = compare.compare(hydrasim.load_circuit(soil), read_log(log))
+    assert any("terrain from the log's meta" in n for n in cmp.notes)
+    assert np.max(np.abs(cmp.result["soil.force"])) == 0.0
+    bare = tmp_path / "boom_updown.csv"                         # the CSV without its meta
+    shutil.copy(log, bare)
+    cmp = compare.compare(hydrasim.load_circuit(soil), read_log(bare))
+    assert np.max(cmp.result["soil.force"]) > 5e4
+
+
+def test_a_bad_terrain_in_the_meta_is_explained(tmp_path):
+    log = tmp_path / "run.csv"
+    log.write_text("time [s],cmd [1]\n0,0\n0.1,0\n")
+    (tmp_path / "run.meta.yaml").write_text("terrain_before_m:\n  points_x_z: [[2, 0], [1, 0]]\n")
+    with pytest.raises(HydrasimError) as e:
+        compare.log_terrain(read_log(log))
+    text = str(e.value)
+    assert "run.meta.yaml" in text and "x increasing" in text and "points_x_z: [[" in text

@@ -17,7 +17,7 @@ import numpy as np
 
 from hydrasim.assembly import assemble
 from hydrasim.circuit import Circuit
-from hydrasim.compare import (Channel, apply_drive, apply_initial, channel_map,
+from hydrasim.compare import (Channel, apply_drive, apply_initial, apply_terrain, channel_map,
                               first_order_lag)
 from hydrasim.components.sources import Table
 from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
@@ -134,6 +134,7 @@ class Replay:
         drive, chans, self.ref = channel_map(self.circuit)
         apply_drive(self.circuit, log, drive)
         apply_initial(self.circuit, log, self.ref)
+        apply_terrain(self.circuit, log)
         if channels:
             known = {c.column: c for c in chans}
             bad = [c for c in channels if c not in known]

@@ -50,12 +50,14 @@ def hose_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
     o = I[3]
-    half_v, half_c, r_lam = P[0], P[1], P[2]
+    half_v, half_c, r_lam, k_turb = P[0], P[1], P[2], P[3]
     w[a + 2] += half_v
     w[b + 2] += half_v
     w[a + 3] += half_c
     w[b + 3] += half_c
-    q = (w[a] - w[b]) / r_lam
+    dp = w[a] - w[b]
+    # dp = R q + K q|q| solved for q (the form without cancellation; K = 0 gives dp/R)
+    q = 2.0 * dp / (r_lam + math.sqrt(r_lam * r_lam + 4.0 * k_turb * abs(dp)))
     w[a + 1] -= q
     w[b + 1] += q
     w[o] = q
@@ -64,16 +66,22 @@ def hose_kernel(t, y, yp, res, w, P, I):
 @register
 class Hose(Component):
     """Hose or pipe: compliant volume split between its ends with a laminar
-    resistance between them.
+    resistance and a turbulent (local) pressure loss between them.
 
     Ports: ``A``, ``B`` (hydraulic).
     Parameters: ``length`` L [m], ``diameter`` d [m] (inner),
     ``wall_bulk_modulus`` [Pa] (hose expansion, default 1 GPa... set inf for
-    steel pipe), ``p_init`` [Pa].
+    steel pipe), ``loss_coefficient`` zeta [1] (the line's local losses:
+    fittings, bends, swivels, couplings, summed; default 0), ``p_init`` [Pa].
     Equations::
 
         V = pi d^2/4 L,   half at each end: C_end = V/2 (1/beta_eff + 1/beta_wall)
-        Q_AB = (p_A - p_B) / R,   R = 128 mu L / (pi d^4),   mu = rho nu
+        p_A - p_B = R Q + K Q|Q|,   R = 128 mu L / (pi d^4),   mu = rho nu,
+                                    K = zeta rho / (2 a^2),    a = pi d^2 / 4
+        Q_AB = 2 (p_A - p_B) / (R + sqrt(R^2 + 4 K |p_A - p_B|))
+
+    (a sharp 90 deg elbow is zeta ~ 1.2, a quick coupling 1-3, a swivel 1-2;
+    zeta = 1 is the velocity head lost once).
 
     Outputs: ``q`` [m^3/s] (A to B).
     """
@@ -82,6 +90,8 @@ class Hose(Component):
     params = (Param("length", "m", None, "length", "positive"),
               Param("diameter", "m", None, "inner diameter", "positive"),
               Param("wall_bulk_modulus", "Pa", 1e9, "hose wall stiffness", "positive"),
+              Param("loss_coefficient", "1", 0.0, "local (turbulent) loss coefficient zeta",
+                    "nonnegative"),
               Param("p_init", "Pa", float("nan"), "initial pressure"))
     outputs = (Output("q", "m^3/s", "flow A->B"),)
     capacitive = ("A", "B")
@@ -96,4 +106,6 @@ class Hose(Component):
         vol = math.pi * self["diameter"] ** 2 / 4 * self["length"]
         mu = fluid.density * fluid.viscosity
         r = 128 * mu * self["length"] / (math.pi * self["diameter"] ** 4)
-        return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r]
+        area = math.pi * self["diameter"] ** 2 / 4
+        k = self["loss_coefficient"] * fluid.density / (2 * area ** 2)
+        return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r, k]

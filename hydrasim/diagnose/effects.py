@@ -16,9 +16,11 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | entrained_air | the fluid | ``air_fraction`` [1] (pressure-dependent bulk modulus) |
 | bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
 | hose_compliance | all hoses (one value) | ``wall_bulk_modulus`` [Pa] |
+| line_pressure_loss | all hoses (one value) | ``loss_coefficient`` zeta [1] (turbulent) |
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
 | spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
-| relief_setting | each relief valve | ``cracking_pressure`` [Pa] |
+| relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
+| relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
 | back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
@@ -150,6 +152,11 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 circuit, [f"{name}.cracking_pressure"], 0.7 * p, 1.3 * p, 0.95 * p)], [p],
                 [0.95 * p], "relief cracks elsewhere than its setting: the pressure "
                 "plateau while it blows is offset"))
+            k = c["flow_gradient"]
+            out.append(Candidate("relief_override", name, [_fp(
+                circuit, [f"{name}.flow_gradient"], 0.01 * k, 10 * k, 0.2 * k)], [k],
+                [0.2 * k], "relief override: the pressure it holds rises with the flow it "
+                "passes (a stiffer spring or a smaller poppet than declared)"))
         elif t == "tank":
             p0 = c["pressure"]
             out.append(Candidate("back_pressure", name, [_fp(
@@ -161,6 +168,12 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             circuit, [f"{h}.wall_bulk_modulus" for h in hoses], 5e7, 1e10, 3e8)],
             [comps[hoses[0]]["wall_bulk_modulus"]], [3e8],
             "softer hoses: a lower oil-column frequency and slower pressure rise"))
+        zeta = comps[hoses[0]]["loss_coefficient"]
+        out.append(_offered(circuit, "line_pressure_loss", "hoses",
+                            [f"{h}.loss_coefficient" for h in hoses], zeta, 5.0, 0.01, 1000.0,
+                            "pressure lost in the lines (fittings, bends, undersized hoses): "
+                            "a drop growing with the square of the flow; slower under "
+                            "high flow, chamber pressures further from the supply's"))
     fl = circuit.fluid
     out.append(_offered(circuit, "entrained_air", "fluid", ["fluid.air_fraction"],
                         fl.air_fraction, 0.005, 1e-4, 0.1,

@@ -24,10 +24,12 @@ def command_b(t):
 
 
 def make_log(path, truth: dict[str, float], noise: float = 0.01, seed: int = 1,
-             t_end: float = 4.0, dt: float = 0.005, circuit=CIRCUIT, cmd=command):
+             t_end: float = 4.0, dt: float = 0.005, circuit=CIRCUIT, cmd=command,
+             traces=("cyl.x [m]", "cyl.p_cap [Pa]", "cyl.p_rod [Pa]")):
     """Write a log CSV at ``path`` from ``circuit`` with ``truth`` values
     ({'cyl.coulomb_friction': 800, 'drive:cmd.delay': 0.03, 'drive:cmd.gain': 1.2,
-    'channel:cyl.p_cap.lag': 0.02, ...}); noise: fraction of each channel's range."""
+    'channel:cyl.p_cap.lag': 0.02, ...}); noise: fraction of each channel's range;
+    ``traces``: the logged columns ("TRACE [unit]")."""
     from hydrasim.compare import first_order_lag
     c = hydrasim.load_circuit(circuit)
     delay, gain, lags = 0.0, 1.0, {}
@@ -46,8 +48,7 @@ def make_log(path, truth: dict[str, float], noise: float = 0.01, seed: int = 1,
     c.graph.nodes["cmd"]["component"] = Table.from_arrays("cmd", t + delay, gain * u)
     r = hydrasim.simulate(c, t_end=t_end, output_step=dt)
     rng = np.random.default_rng(seed)
-    cols = {"cyl.x [m]": r["cyl.x"], "cyl.p_cap [Pa]": r["cyl.p_cap"],
-            "cyl.p_rod [Pa]": r["cyl.p_rod"]}
+    cols = {head: r[head.split(" [")[0]] for head in traces}
     data = [t, u]
     for head, y in cols.items():
         y = np.interp(t, r.t, y)

@@ -95,6 +95,32 @@ def test_hose_wall_compliance_in_series():
     assert slope == pytest.approx(1e-5 / c, rel=1e-4)
 
 
+def test_hose_loss_coefficient_adds_a_turbulent_drop():
+    """60 L/min through a 5 m, 12.7 mm hose with zeta = 10 of fittings into a
+    tank: p_A - p_T = R Q + zeta rho/2 (Q/a)^2 (Hagen-Poiseuille plus the
+    local losses), and without zeta the laminar drop alone."""
+    text = """
+        fluid: {density: 870, viscosity: 46e-6}
+        simulation: {t_end: 0.2 s, output_step: 1 ms}
+        components:
+          src: {type: flow_source, flow: 60 L/min}
+          hose: {type: hose, length: 5 m, diameter: 12.7 mm, loss_coefficient: ZETA}
+          tank: {type: tank, pressure: 0.1 MPa}
+        connections:
+          - [src.port, hose.A]
+          - [hose.B, tank.port]
+    """
+    q, d = 1e-3, 0.0127
+    a = math.pi * d ** 2 / 4
+    r_lam = 128 * 870 * 46e-6 * 5.0 / (math.pi * d ** 4)
+    for zeta in (0.0, 10.0):
+        r = run(text.replace("ZETA", str(zeta)))
+        assert r["hose.q"][-1] == pytest.approx(q, rel=1e-6)
+        dp = r["hose.A.p"][-1] - 0.1e6
+        assert dp == pytest.approx(r_lam * q + zeta * 870 / 2 * (q / a) ** 2, rel=1e-5)
+    assert zeta * 870 / 2 * (q / a) ** 2 > 0.5 * r_lam * q      # a test that can tell them apart
+
+
 def test_pressure_source_and_tank_flow_accounting():
     """A pressure source pushes flow through an orifice into a tank: the flow
     the tank receives equals the orifice law."""

@@ -27,10 +27,21 @@ CASES = {   # effect: (truth, the candidate that must win, its true value)
 }
 
 
-def logs_with(tmp_path, truth):
-    fit = make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command, t_end=3.0, seed=1)
-    hold = make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b, t_end=3.0,
-                    seed=2)
+# the lift with hoses for working lines and a supply gauge: line loss and relief override
+LINES = ROOT / "tests" / "diagnose" / "pump_lift_lines.yaml"
+LINE_CASES = {
+    "line_pressure_loss": ({"line_A.loss_coefficient": 20.0, "line_B.loss_coefficient": 20.0},
+                           "line_pressure_loss(hoses)", 20.0),
+    "relief_override": ({"relief.flow_gradient": 1.5e-10}, "relief_override(relief)", 1.5e-10),
+}
+LINE_TRACES = ("cyl.x [m]", "cyl.p_cap [Pa]", "cyl.p_rod [Pa]", "supply.p [Pa]")
+
+
+def logs_with(tmp_path, truth, circuit=CIRCUIT, traces=LINE_TRACES[:3]):
+    fit = make_log(tmp_path / "fit.csv", truth, circuit=circuit, cmd=command, t_end=3.0, seed=1,
+                   traces=traces)
+    hold = make_log(tmp_path / "hold.csv", truth, circuit=circuit, cmd=command_b, t_end=3.0,
+                    seed=2, traces=traces)
     return read_log(fit), read_log(hold)
 
 
@@ -38,11 +49,15 @@ def nrmse(rows):
     return float(np.mean([m.nrmse for m in rows]))
 
 
-@pytest.mark.parametrize("effect", sorted(CASES))
+@pytest.mark.parametrize("effect", sorted(CASES) + sorted(LINE_CASES))
 def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
-    truth, winner, value = CASES[effect]
-    fit, hold = logs_with(tmp_path, truth)
-    d = diagnose(hydrasim.load_circuit(CIRCUIT), [fit], [hold], workers=2)
+    if effect in CASES:
+        truth, winner, value = CASES[effect]
+        circuit, fit, hold = CIRCUIT, *logs_with(tmp_path, truth)
+    else:
+        truth, winner, value = LINE_CASES[effect]
+        circuit, fit, hold = LINES, *logs_with(tmp_path, truth, LINES, LINE_TRACES)
+    d = diagnose(hydrasim.load_circuit(circuit), [fit], [hold], workers=2)
     assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
     assert d.rounds[0].evidence[0][0] == winner               # ranked first by the evidence
     k = len(d.params) - len(d.effects[0].params)
@@ -51,9 +66,11 @@ def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
     assert nrmse(d.after_holdout) < 0.0105                    # down to the 1 % noise
 
 
-def test_diagnose_adds_nothing_to_a_clean_model(tmp_path):
-    fit, hold = logs_with(tmp_path, {})
-    d = diagnose(hydrasim.load_circuit(CIRCUIT), [fit], [hold], workers=2)
+@pytest.mark.parametrize("circuit", [CIRCUIT, LINES], ids=["lift", "lift_with_lines"])
+def test_diagnose_adds_nothing_to_a_clean_model(tmp_path, circuit):
+    fit, hold = logs_with(tmp_path, {}, circuit, LINE_TRACES if circuit == LINES else
+                          LINE_TRACES[:3])
+    d = diagnose(hydrasim.load_circuit(circuit), [fit], [hold], workers=2)
     assert d.accepted == []
     assert len(d.rounds) == 1 and d.rounds[0].accepted is None
     assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout))
