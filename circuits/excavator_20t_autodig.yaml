@@ -112,9 +112,11 @@ components:
     # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3;
     # phi sits at the fit's lower bound: the FEE's depth law does not match these digs
     # (docs/soil.md). Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
+    # (Refitted 2026-12-13 after the carried soil's weight got its sign right: delta
+    # 31.9 -> 24.5 deg.)
     type: fee_soil
     phi: 10 deg
-    delta: 31.9 deg
+    delta: 24.5 deg
     cohesion: 0 kPa
     density: 1700 kg/m^3
     width: 1.1 m

@@ -5,8 +5,8 @@
 # marked "assumed". Pressures inside are absolute; the logs are gauge
 # (channels.pressures: gauge).
 # This variant adds the soil: the Fundamental Earthmoving Equation at the tooth tip
-# with sandy-loam values from the literature (assumed, uncalibrated) and the level
-# terrain of the dig logs.
+# with sandy-loam values fitted on the field digs and the level terrain of the dig
+# logs (a log whose meta records its terrain replays in that terrain instead).
 #   pump 1 -> boom section -> bucket section -> other sections -> return
 #   pump 2 -> arm section -> other sections -> return
 name: FG-200 20 t excavator with soil
@@ -109,9 +109,11 @@ components:
     # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3;
     # phi sits at the fit's lower bound: the FEE's depth law does not match these digs
     # (docs/soil.md). Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
+    # (Refitted 2026-12-13 after the carried soil's weight got its sign right: delta
+    # 31.9 -> 24.5 deg.)
     type: fee_soil
     phi: 10 deg
-    delta: 31.9 deg
+    delta: 24.5 deg
     cohesion: 0 kPa
     density: 1700 kg/m^3
     width: 1.1 m

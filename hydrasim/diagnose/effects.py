@@ -22,6 +22,10 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
 | relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
 | back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure) |
+| soil_friction | each soil model | ``phi`` [rad] (internal friction angle, refit) |
+| soil_tool_friction | each soil model | ``delta`` [rad] (refit) |
+| soil_cohesion | each soil model | ``cohesion`` [Pa] |
+| soil_density | each soil model | ``density`` [kg/m^3] (refit: wedge and payload weight) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
@@ -94,6 +98,31 @@ def _cyl_force(c) -> float:
     return 1e7 * c.areas()[0]
 
 
+def _soil(circuit, name, c) -> list[Candidate]:
+    """The soil model's own parameters: a digging machine's pressures are set
+    by the soil load as much as by its hydraulics, and the soil's values are
+    the least certain of a circuit (fitted on a few digs, or from a table)."""
+    out = []
+    for effect, p, lo, hi, probe, physics in (
+            ("soil_friction", "phi", math.radians(5), math.radians(55), 1.15,
+             "soil internal friction angle: the failure wedge's strength, growing "
+             "with depth squared"),
+            ("soil_tool_friction", "delta", math.radians(2), math.radians(40), 1.15,
+             "soil-tool friction angle: the cutting force's magnitude and its "
+             "direction (how much it pulls the bucket down)"),
+            ("soil_density", "density", 800.0, 3000.0, 1.15,
+             "soil unit mass: the wedge's weight and the load carried in the bucket")):
+        v = c[p]
+        out.append(Candidate(effect, name, [_fp(circuit, [f"{name}.{p}"], min(lo, v), max(hi, v),
+                                                v)], [v], [probe * v],
+                             physics + " (the declared value refitted)"))
+    coh = c["cohesion"]
+    out.append(_offered(circuit, "soil_cohesion", name, [f"{name}.cohesion"], coh, 5e3, 100.0,
+                        2e5, "soil cohesion: a strength independent of depth; force from "
+                        "the first centimetres"))
+    return out
+
+
 def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Candidate]:
     """Every effect the circuit could be missing, at every place it could act.
     Friction, leakage, air and sensor lag the circuit already declares (a
@@ -162,6 +191,8 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             out.append(Candidate("back_pressure", name, [_fp(
                 circuit, [f"{name}.pressure"], p0, p0 + 2e6, p0 + 3e5)], [p0], [p0 + 3e5],
                 "return-line back pressure: the low-pressure side sits above atmosphere"))
+        elif t == "fee_soil":
+            out.extend(_soil(circuit, name, c))
     hoses = [n for n, c in comps.items() if c.type_name == "hose"]
     if hoses:
         out.append(Candidate("hose_compliance", "hoses", [_fp(

@@ -15,7 +15,8 @@ and the measured tip wrench from the cylinder pressures by the linkage's
 inverse statics (hydrasim.mechanics.statics), taken without payload; the
 wrench one kilogram in the bucket adds to it, ``payload_wrench``, lets an
 estimator (or a user) separate the soil's weight in the bucket from the
-cutting force: ``W_measured = W_soil + m_payload payload_wrench``. Statistics: time below the
+cutting force: ``W_measured = W_soil + m_payload payload_wrench`` (its force part is
+(0, -g): the weight, pointing down). Statistics: time below the
 surface, energy (the integral of the cylinder forces times the cylinder
 speeds, counted where positive: work the actuators do), swept volume, peak
 force.
@@ -185,8 +186,10 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     zero = np.zeros(3)
     for k in range(n):
         if np.all(np.isfinite(q[k])):
-            per_kg[k] = (S.solve(lk, q[k], zero, 1.0, machine.tooth_angle).wrench
-                         - S.solve(lk, q[k], zero, 0.0, machine.tooth_angle).wrench)
+            # a carried kilogram read as a tip load: the payload-free statics explains
+            # its weight by an external pull down, i.e. W(0 kg) - W(1 kg) for the same forces
+            per_kg[k] = (S.solve(lk, q[k], zero, 0.0, machine.tooth_angle).wrench
+                         - S.solve(lk, q[k], zero, 1.0, machine.tooth_angle).wrench)
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
     return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, wrench["Fx"], wrench["Fz"],

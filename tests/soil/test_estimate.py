@@ -61,18 +61,20 @@ def test_partials_at_the_least_force_angle_equal_finite_differences(dig):
 
 
 def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
-    """What 1 kg in the bucket adds to the inverse statics: its weight, held
-    at the tip (independent: (0, g) N/kg), and linear in the payload (the
-    linkage's own statics with 900 kg at a few poses)."""
+    """What 1 kg in the bucket adds to what the payload-free inverse statics
+    reads: its weight, pointing down (independent: (0, -g) N/kg; the field
+    logs read -15 kN at the tip once the bucket is out with its 1.5 t), and
+    linear in the payload (the linkage's own statics with 900 kg at a few
+    poses)."""
     log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
     q = np.column_stack([log.column(f"{j}.angle") for j in ("boom", "arm", "bucket")])
     F = np.array([1e5, -4e4, 6e4])
     for k in (100, 400, 700):
         with_soil = S.solve(machine.linkage, q[k], F, 900.0).wrench
         without = S.solve(machine.linkage, q[k], F, 0.0).wrench
-        np.testing.assert_allclose(without - with_soil, -900.0 * dig.payload_wrench[k],
+        np.testing.assert_allclose(without - with_soil, 900.0 * dig.payload_wrench[k],
                                    rtol=1e-9, atol=1e-6)
-        np.testing.assert_allclose(dig.payload_wrench[k, :2], [0.0, 9.81], atol=1e-9)
+        np.testing.assert_allclose(dig.payload_wrench[k, :2], [0.0, -9.81], atol=1e-9)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
