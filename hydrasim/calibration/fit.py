@@ -195,6 +195,11 @@ class ReplaySet:
         self.replays = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
         self.last_error = None
 
+    def set_rtol(self, rtol) -> None:
+        """The IDA tolerance of the next runs (the coarse stage runs looser)."""
+        for rp in self.replays:
+            rp.rtol = rtol
+
     def flat(self, x) -> list[float]:
         """One value per ParamRef (tied parameters repeated)."""
         return [xi for xi, k in zip(x, self.widths) for _ in range(k)]
@@ -245,7 +250,8 @@ def _init_worker(circuit, logs, groups, channels, solver, rtol):
 
 
 def _worker_residual(args):
-    params, u, window = args
+    params, u, window, rtol = args
+    _WORKER.set_rtol(rtol)
     return _WORKER.residual([p.from_u(ui) for p, ui in zip(params, u)], window)
 
 
@@ -259,18 +265,23 @@ FTOL = 1e-5
 
 
 def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
-           window: float = 0.0, ftol: float = None):
+           window: float = 0.0, ftol: float = None, h: float = 1e-3, secant: bool = False,
+           rtol: float | None = None):
     """One bounded least-squares run from u0; the Jacobian's columns (forward
-    differences, step ``h`` = 1e-3 in scaled coordinates) run in the pool if
-    given. Besides scipy's own tests it stops after two accepted steps in a
-    row shorter than ``h`` in every coordinate: a step the finite-difference
+    differences, step ``h`` in scaled coordinates) run in the pool if given.
+    Besides scipy's own tests it stops after two accepted steps in a row
+    shorter than ``h`` in every coordinate: a step the finite-difference
     Jacobian cannot resolve is not progress (on the excavator's friction fits
     the optimiser otherwise crept on in steps of 0.02 % of the value, each
-    lowering the cost by about its noise)."""
+    lowering the cost by about its noise). ``secant``: after the first
+    finite-difference Jacobian, Broyden's rank-one updates along the
+    accepted steps (one run per iteration instead of 1 + n). ``rtol``: the
+    IDA tolerance of this run's replays (default: the ReplaySet's)."""
+    rtol = rtol if rtol is not None else rs.replays[0].rtol
+    rs.set_rtol(rtol)
     lo = np.array([p.u_bounds()[0] for p in params])
     hi = np.array([p.u_bounds()[1] for p in params])
     state = {"n": None, "u": None, "r": None, "at": None, "short": 0}
-    h = 1e-3
 
     def checked(r):
         if r is None:
@@ -282,11 +293,11 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
         return r
 
     def local(args):
-        _, uu, w = args
+        _, uu, w, _ = args
         return rs.residual([p.from_u(ui) for p, ui in zip(params, uu)], w)
 
     def fun(u):
-        r = checked(local((params, u, window)))
+        r = checked(local((params, u, window, rtol)))
         state["u"], state["r"] = np.array(u), r
         return r
 
@@ -295,20 +306,33 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
         if state["u"] is None or not np.array_equal(state["u"], u):
             fun(u)
         r0 = state["r"]
+        if secant and state.get("J") is not None:
+            # Broyden's rank-one update along the step just accepted: the slope over
+            # the whole step, not the local one
+            du, dr = u - state["at"], r0 - state["r_at"]
+            if float(du @ du) > 0:
+                J = state["J"] + np.outer(dr - state["J"] @ du, du) / float(du @ du)
+            else:
+                J = state["J"]
+            state["short"] = state["short"] + 1 if np.max(np.abs(du)) < h else 0
+            state["J"], state["at"], state["r_at"] = J, u, r0
+            if state["short"] >= 2:
+                raise _Resolved(u, r0, J)
+            return J
         steps = []
         for j in range(len(u)):
             uj = u.copy()
             d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
             uj[j] += d
             steps.append((uj, d))
-        jobs = [(params, uj, window) for uj, _ in steps]
+        jobs = [(params, uj, window, rtol) for uj, _ in steps]
         cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
             [local(j) for j in jobs]
         J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
         # scipy evaluates the Jacobian at every accepted point: the step since the last
         short = state["at"] is not None and np.max(np.abs(u - state["at"])) < h
         state["short"] = state["short"] + 1 if short else 0
-        state["at"] = u
+        state["at"], state["r_at"], state["J"] = u, r0, J
         if state["short"] >= 2:
             raise _Resolved(u, r0, J)
         return J
@@ -333,7 +357,8 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               channels: list[str] | None = None, starts: int = 1, workers: int | None = None,
               max_nfev: int = 60, solver: str | None = None, seed: int = 0,
               rtol: float | None = None, holdout: list[Log] | None = None,
-              coarse: float = 0.0, ftol: float | None = None) -> Calibration:
+              coarse: float = 0.0, ftol: float | None = None,
+              coarse_rtol: float | None = None) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -346,11 +371,15 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     stiffness, an air content, a delay: a narrow basin at the truth between
     ridges); averaged over a few ringing periods it is smooth. ``ftol``: stop
     when an iteration lowers the cost by less than this share (default
-    :data:`FTOL`, the solver noise of the cost)."""
+    :data:`FTOL`, the solver noise of the cost). ``coarse_rtol``: the IDA
+    tolerance of the coarse stage (default: the circuit's own, not tighter
+    than ``rtol``; the averaged residual does not need the fine one's)."""
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
         rtol = min(float(circuit.settings.rtol), 1e-7)
+    if coarse_rtol is None:
+        coarse_rtol = max(float(circuit.settings.rtol), rtol)
     rs = ReplaySet(circuit, logs, refs, channels, solver, rtol)
     nominal = np.array([p.nominal for p in params])
     r0 = rs.residual(nominal)
@@ -368,9 +397,11 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     if workers > 1:
         with ProcessPoolExecutor(workers, initializer=_init_worker,
                                  initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
-            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse, ftol) for u in u_starts]
+            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse, ftol, coarse_rtol)
+                    for u in u_starts]
     else:
-        outs = [_two_stage(rs, params, u, max_nfev, None, coarse, ftol) for u in u_starts]
+        outs = [_two_stage(rs, params, u, max_nfev, None, coarse, ftol, coarse_rtol)
+                for u in u_starts]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
@@ -406,10 +437,22 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
                        time.perf_counter() - t0, runs)
 
 
-def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None):
+#: the coarse stage: finite-difference step, cost-decrease stop (it only has to
+#: bring the fit into the basin the full residual is then refined in)
+COARSE_H, COARSE_FTOL = 1e-2, 1e-4
+
+
+def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None, coarse_rtol=None):
+    """The coarse stage (averaged residuals, at ``coarse_rtol``, Broyden
+    updates: the excavator's friction fits converged linearly, each
+    Gauss-Newton step with the local slope covering half of the remaining
+    way, 33 iterations for one parameter), then the fine one (full
+    residuals, finite-difference Jacobians at the fit's rtol)."""
+    fine_rtol = rs.replays[0].rtol
     if coarse > 0:
-        u = _solve(rs, params, u, max_nfev, pool, coarse, ftol)[0]
-    return _solve(rs, params, u, max_nfev, pool, ftol=ftol)
+        u = _solve(rs, params, u, max_nfev, pool, coarse, max(ftol or FTOL, COARSE_FTOL),
+                   h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[0]
+    return _solve(rs, params, u, max_nfev, pool, ftol=ftol, rtol=fine_rtol)
 
 
 def _lag1(r: np.ndarray) -> float:

@@ -218,7 +218,7 @@ class Replay:
         optimum) are simulated once."""
         import hydrasim
         if values is not None:
-            key = tuple(float(v) for v in values)
+            key = (self.rtol, *(float(v) for v in values))
             if self._last is not None and self._last[0] == key:
                 return {k: v.copy() for k, v in self._last[1].items()}
             self._apply(values)

@@ -23,8 +23,9 @@ One round:
    (cross-correlation of simulated and measured rates); the best point is
    the probe and the fit's start (the global stage);
 3. the best-ranked candidates are each **fitted** (their parameters plus the
-   baseline's and the accepted effects', jointly) on the fit logs and
-   **scored on the holdout logs** (every fit first on residuals averaged over
+   baseline's and the accepted effects', jointly; a one-parameter candidate
+   from the best point of a scan across its bounds, :func:`_scan_start`) on
+   the fit logs and **scored on the holdout logs** (every fit first on residuals averaged over
    0.2 s, then on the full ones: ringing makes the full cost multimodal in
    stiffness- and timing-like parameters, and on the excavator a friction
    fit without the coarse stage stopped at another minimum, 10.1 instead of
@@ -100,10 +101,60 @@ def _residual_job(args):
     return rs.residual(values)
 
 
+#: points of the start scan of a candidate's parameter (see :func:`_scan_start`)
+SCAN_POINTS = 9
+
+
+def _scan_start(circuit, logs, ps, channels, rtol, coarse) -> list[FitParam]:
+    """The global stage of a one-parameter candidate: its averaged cost (the
+    coarse stage's objective, at the probes' tolerance) on a grid across its
+    bounds, log-spaced for a scale-like parameter; the fit starts from the
+    best point. On the excavator the arm's viscous friction, probed at 1 %
+    of its range, wants the top of it: from the probe the fit crept there
+    in Gauss-Newton steps of half the remaining way (540 replays, 159 s)."""
+    cand = ps[-1]
+    lo, hi = cand.lo, cand.hi
+    grid = np.geomspace(lo, hi, SCAN_POINTS) if cand.log_scale else \
+        np.linspace(lo, hi, SCAN_POINTS)
+    rs = ReplaySet(circuit, logs, [p.refs for p in ps], channels, None, rtol)
+    base = [p.nominal for p in ps[:-1]]
+    best = (math.inf, cand.nominal)
+    for v in [cand.nominal, *grid]:
+        r = rs.residual(base + [float(v)], coarse)
+        if r is not None and 0.5 * float(r @ r) < best[0]:
+            best = (0.5 * float(r @ r), float(v))
+    return ps[:-1] + [replace(cand, nominal=best[1])]
+
+
 def _fit_job(args):
-    circuit, logs, ps, channels, rtol, holdout, coarse, workers = args
+    circuit, logs, ps, channels, rtol, holdout, coarse, workers, scan_rtol = args
+    if scan_rtol is not None:
+        ps = _scan_start(circuit, logs, ps, channels, scan_rtol, coarse)
     return calibrate(circuit, logs, ps, channels=channels, workers=workers, rtol=rtol,
                      holdout=holdout, coarse=coarse)
+
+
+def _at_bound(p: FitParam, v: float) -> str:
+    """'lower' / 'upper' when a fitted value ended on its bound (within 1 % of
+    the scaled range), else ''. A value pressed against the physical range
+    of its effect is a sign the effect stands in for another."""
+    a, b = p.u_bounds()
+    u = p.to_u(min(max(v, p.lo), p.hi)) if p.log_scale else p.to_u(v)
+    span = b - a
+    if not math.isfinite(span) or span <= 0:
+        return ""
+    return "lower" if u - a < 0.01 * span else "upper" if b - u < 0.01 * span else ""
+
+
+def _scanned_start(c: Candidate) -> bool:
+    """Whether a candidate's fit starts from a scan of its bounds: one
+    parameter with finite bounds, not a timing effect (already probed on a
+    grid) nor a sensor calibration (acts on the reading only: its cost is a
+    quadratic the fit solves in a step or two)."""
+    return (len(c.params) == 1 and c.effect not in SCANNED and
+            not c.effect.startswith("sensor_") and
+            math.isfinite(c.params[0].hi - c.params[0].lo) and
+            abs(c.params[0].hi - c.params[0].lo) < 1e20)
 
 
 def _score(d, e, two_sided: bool = False) -> tuple[float, int]:
@@ -183,13 +234,14 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
+        gridded: set[str] = set()         # timing candidates probed on the coarse grid
         while len(accepted) < max_effects:
             t_round = time.perf_counter()
             sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
             # probes and their reference run at the circuit's own tolerance (an effect's
             # change is far above that solver error); fits run at rtol
-            e_probe = run([(circuit, fit_logs, groups(params), values, channels, probe_rtol,
-                            coarse)])[0]
+            bases = _base_runs(circuit, fit_logs, params, values, channels, probe_rtol)
+            e_probe = residual_pair(bases, coarse)
             pool_c = [c for c in lib if c.name not in rejected and
                       c.name not in {a.name for a in accepted}]
             # timing effects make the cost multimodal (a delay of one ringing period fits
@@ -197,14 +249,21 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             jobs, owner = [], []
             centres = sorted({round(v, 4) for v in lags.values() if v > 0})
             sensor_probes = {}
-            bases = None
             for i, c in enumerate(pool_c):
+                if _idle(c, bases, circuit):
+                    continue                  # cannot act on these logs: evidence 0
                 grid = [c.probe]
                 if c.effect in SCANNED:
                     # a coarse grid, and a fine one around the lags the signatures show
                     near = centres if c.effect == "command_delay" else \
                         [v for v in [lags.get(c.target, 0.0)] if v > 0]
-                    vals = set(np.round(np.linspace(0.0, SCANNED[c.effect], 11)[1:], 6))
+                    # a delay (simulated) gets the coarse grid once; later rounds start
+                    # from its best point (the probe) and the fine grids around the
+                    # current residual's lags
+                    vals = {round(float(c.probe[0]), 6)} if c.name in gridded else \
+                        set(np.round(np.linspace(0.0, SCANNED[c.effect], 11)[1:], 6))
+                    if c.effect == "command_delay":
+                        gridded.add(c.name)
                     for m in near:
                         vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
                     grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
@@ -212,9 +271,6 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                                                            c.off[0] > 0):
                     # a sensor effect acts on the simulated reading only: no new simulation
                     # (a declared lag is in the base runs already: its refit is simulated)
-                    if bases is None:
-                        bases = _base_runs(circuit, fit_logs, params, values, channels,
-                                           probe_rtol)
                     sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                         for g in grid]
                     continue
@@ -256,7 +312,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             fit_jobs = [(circuit, fit_logs,
                          params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
                          channels, rtol, holdout, coarse,
-                         1 if pool and len(chosen) > 1 else workers)
+                         1 if pool and len(chosen) > 1 else workers,
+                         probe_rtol if _scanned_start(c) else None)
                         for c, _ in chosen]
             cals = list(pool.map(_fit_job, fit_jobs)) if pool and len(chosen) > 1 else \
                 [_fit_job(j) for j in fit_jobs]
@@ -273,6 +330,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                     aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
                     gain = 1.0 - math.exp((aic_new - aic_old) / m)
                 entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
+                         "at_bound": [_at_bound(p, v) for p, v in zip(c.params, new_vals)],
                          "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
                          "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
                          "gain": gain, "significant": significant, "cal": cal}
@@ -308,6 +366,26 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
 def _base_runs(circuit, logs, params, values, channels, rtol):
     """The current model's simulated channels on every log, with the replays."""
     return ReplaySet(circuit, logs, [p.refs for p in params], channels, None, rtol).runs(values)
+
+
+#: a relief whose pressure difference stays below this share of its setting in
+#: every fit log is idle there: its setting (probed 5 % lower) and its override
+#: cannot change the traces
+RELIEF_IDLE = 0.93
+
+
+def _idle(c: Candidate, bases, circuit) -> bool:
+    """Whether the base runs show that candidate c cannot act on these logs
+    (then it is not probed: a relief that never came near cracking)."""
+    if c.effect not in ("relief_setting", "relief_override"):
+        return False
+    crack = circuit.component(c.target)["cracking_pressure"]
+    for rp, _ in bases:
+        r = rp.last_result
+        dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
+        if float(np.max(dp)) >= RELIEF_IDLE * crack:
+            return False
+    return True
 
 
 def _sensor_residual(bases, c: Candidate, v: float, window: float):

@@ -24,6 +24,9 @@ def text(d: Diagnosis) -> str:
                              zip(f["values"], f["ci95"], f["units"]))
             verdict = "ACCEPTED" if f["name"] == r.accepted else "rejected"
             why = "" if f["significant"] else " (interval includes 'off')"
+            edge = [side for side in f.get("at_bound", []) if side]
+            if edge:
+                why += f" (at its {edge[0]} bound: it may stand in for another effect)"
             out.append(f"  fitted {f['name']:30s} {vals}; holdout gain {100 * f['gain']:+.1f} %"
                        f"{why}: {verdict}")
         if r.accepted is None:

@@ -138,3 +138,17 @@ def test_diagnose_on_the_command_line_writes_report_plots_and_circuit(tmp_path):
     assert (out / "report.md").read_text().count("coulomb_friction") >= 2
     png = (out / "residual_hold.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
+
+
+def test_a_fit_pressed_against_its_bound_is_flagged():
+    """A fitted value on the edge of its effect's physical range is reported
+    as such (the excavator's arm viscous friction ended on its upper bound)."""
+    from hydrasim.diagnose.loop import _at_bound
+    from hydrasim.diagnose.effects import candidates
+    c = hydrasim.load_circuit(CIRCUIT)
+    visc = next(x for x in candidates(c) if x.name == "viscous_friction(cyl)").params[0]
+    gain = next(x for x in candidates(c) if x.name == "sensor_gain(cyl.x)").params[0]
+    assert _at_bound(visc, visc.hi) == "upper" and _at_bound(visc, 0.999 * visc.hi) == "upper"
+    assert _at_bound(visc, visc.lo) == "lower" and _at_bound(visc, 0.0) == "lower"
+    assert _at_bound(visc, (visc.lo * visc.hi) ** 0.5) == ""            # mid-range (log scale)
+    assert _at_bound(gain, 1.0) == "" and _at_bound(gain, 2.0) == "upper"
