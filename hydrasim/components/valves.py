@@ -417,7 +417,10 @@ class OpenCentreValve(Component):
     ``natural_frequency`` [Hz] and ``damping`` for a second-order one;
     ``load_check`` (true: no reverse flow from A/B to P; the check opens
     over ``load_check_pressure`` [Pa] of forward drop, default 0.05 MPa);
-    ``discharge_coefficient`` (0.7), ``transition_pressure``.
+    ``discharge_coefficient`` (0.7), ``transition_pressure``;
+    ``metering_gain`` and ``bypass_gain`` (1): scales on the P-A, P-B, A-T,
+    B-T tables and on the bypass table (a section whose edges or bypass are
+    cut larger or smaller than its datasheet's curves).
     Equations::
 
         x_ref = clip(cmd, -1, 1) x_max
@@ -425,6 +428,7 @@ class OpenCentreValve(Component):
         unsigned tables: x > 0: P->A (area_PA(x)), B->T (area_BT(x));
                          x < 0: P->B, A->T (of |x|); bypass CI->CO: area_bypass(|x|)
         signed tables:   A_ij = area_ij(x) for every edge and the bypass
+        A_ij <- metering_gain A_ij,   A_bypass <- bypass_gain A_bypass
         Q_ij = orifice(Cd A_ij, p_i - p_j)
         load check: Q_P* *= clip((p_P - p_*) / load_check_pressure, 0, 1)
 
@@ -454,6 +458,8 @@ class OpenCentreValve(Component):
               Param("command", "", "fraction", "fraction of stroke or position in m", kind="str",
                     choices=("fraction", "position")),
               Param("discharge_coefficient", "1", 0.7, "discharge coefficient Cd", "positive"),
+              Param("metering_gain", "1", 1.0, "scale on the four metering tables", "positive"),
+              Param("bypass_gain", "1", 1.0, "scale on the bypass table", "positive"),
               P_TR)
     states = (State("x", "m", "diff", 1e-3, "spool position"),
               State("v", "m/s", "diff", 1e-1, "spool velocity"))
@@ -485,5 +491,6 @@ class OpenCentreValve(Component):
                1.0 if xs[0] < 0 else 0.0]
         out += list(xs)
         for k in self.TABLES:
-            out += list(self[k])
+            gain = self["bypass_gain"] if k == "area_bypass" else self["metering_gain"]
+            out += list(gain * np.asarray(self[k], float))
         return out

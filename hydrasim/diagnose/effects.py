@@ -18,6 +18,8 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | hose_compliance | all hoses (one value) | ``wall_bulk_modulus`` [Pa] |
 | line_pressure_loss | all hoses (one value) | ``loss_coefficient`` zeta [1] (turbulent) |
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
+| valve_metering | each open-centre valve | ``metering_gain`` [1] (scale on the metering areas) |
+| valve_bypass | each open-centre valve | ``bypass_gain`` [1] (scale on the bypass area) |
 | spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
 | relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
@@ -170,6 +172,19 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 circuit, [f"{name}.natural_frequency"], 0.02 * f, f, 0.5 * f)], [f], [0.5 * f],
                 "slower spool: flow follows the command late and rounded"))
         elif t == "open_centre_valve":
+            for effect, p, physics in (
+                    ("valve_metering", "metering_gain",
+                     "metering edges cut larger or smaller than the datasheet's curves: "
+                     "actuator speed per command and the pressure drop across the valve "
+                     "both off"),
+                    ("valve_bypass", "bypass_gain",
+                     "centre bypass larger or smaller than its curve: the pump pressure "
+                     "a partial command builds, and the speed it gives, off; a stalled "
+                     "actuator's pressure set by it")):
+                g = c[p]
+                out.append(Candidate(effect, name, [_fp(circuit, [f"{name}.{p}"],
+                                                        min(0.2, g), max(5.0, g), g)],
+                                     [g], [0.9 * g], physics))
             tau = c["time_constant"]
             out.append(Candidate("spool_lag", name, [_fp(
                 circuit, [f"{name}.time_constant"], max(tau, 1e-3), max(20 * tau, 0.5),

@@ -203,3 +203,20 @@ def test_open_centre_full_stroke_sends_all_flow_through_load():
     # negative command mirrors it
     rn = run(open_centre(-1.0))
     assert rn["sec.q_B"][-1] == pytest.approx(1e-3, rel=1e-5)
+
+
+def test_open_centre_metering_and_bypass_gains_scale_the_tables():
+    """metering_gain scales the four metering tables, bypass_gain the bypass
+    one: the packed areas are the datasheet's curves times the gains."""
+    import hydrasim
+    from tests.conftest import ROOT
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    v = c.component("boom_valve")
+    base = np.array(v.pack(c.fluid))
+    v.values["metering_gain"], v.values["bypass_gain"] = 0.8, 1.5
+    scaled = np.array(v.pack(c.fluid))
+    n = v["stroke"].size
+    head = len(base) - 5 * n
+    np.testing.assert_array_equal(scaled[:head], base[:head])
+    np.testing.assert_allclose(scaled[head:head + 4 * n], 0.8 * base[head:head + 4 * n])
+    np.testing.assert_allclose(scaled[head + 4 * n:], 1.5 * base[head + 4 * n:])
