@@ -152,3 +152,32 @@ def test_a_fit_pressed_against_its_bound_is_flagged():
     assert _at_bound(visc, visc.lo) == "lower" and _at_bound(visc, 0.0) == "lower"
     assert _at_bound(visc, (visc.lo * visc.hi) ** 0.5) == ""            # mid-range (log scale)
     assert _at_bound(gain, 1.0) == "" and _at_bound(gain, 2.0) == "upper"
+
+
+# the open-centre lift (one section with the 20 t excavator's boom curves, a supply gauge)
+OC = ROOT / "tests" / "diagnose" / "oc_lift.yaml"
+OC_CASES = {   # effect: (truth, winner, true value, ranked first by the evidence)
+    "valve_bypass": ({"section.bypass_gain": 0.6}, "valve_bypass(section)", 0.6, True),
+    # a smaller metering area slows the cap pressure's rise like a sensor lag: the
+    # evidence ranks sensor_lag(cyl.p_cap) first (0.75 against 0.46), the fits decide
+    "valve_metering": ({"section.metering_gain": 0.7}, "valve_metering(section)", 0.7, False),
+}
+
+
+@pytest.mark.parametrize("effect", sorted(OC_CASES))
+def test_diagnose_finds_an_open_centre_valve_cut_other_than_its_curves(tmp_path, effect):
+    truth, winner, value, first = OC_CASES[effect]
+    fit, hold = logs_with(tmp_path, truth, OC, LINE_TRACES)
+    d = diagnose(hydrasim.load_circuit(OC), [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
+    assert (d.rounds[0].evidence[0][0] == winner) == first
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(value, rel=0.15)
+    assert nrmse(d.after_holdout) <= 0.5 * nrmse(d.before_holdout)
+    assert nrmse(d.after_holdout) < 0.0105
+
+
+def test_diagnose_adds_nothing_to_a_clean_open_centre_lift(tmp_path):
+    fit, hold = logs_with(tmp_path, {}, OC, LINE_TRACES)
+    d = diagnose(hydrasim.load_circuit(OC), [fit], [hold], workers=2)
+    assert d.accepted == []
