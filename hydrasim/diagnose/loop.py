@@ -234,7 +234,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
-        gridded: set[str] = set()         # timing candidates probed on the coarse grid
+        gridded: set[str] = set()         # command delays already probed on the coarse grid
         while len(accepted) < max_effects:
             t_round = time.perf_counter()
             sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
