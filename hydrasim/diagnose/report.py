@@ -3,6 +3,7 @@ of each channel's residual before and after."""
 from __future__ import annotations
 
 import os
+import textwrap
 
 
 from hydrasim.calibration.fit import ReplaySet
@@ -78,9 +79,11 @@ def plots(d: Diagnosis, circuit, logs, folder: str, rtol) -> list[str]:
             ax.set_ylabel(f"{col}\nsim - meas", fontsize=8)
             ax.legend(loc="upper right", fontsize=8)
         axes[-1, 0].set_xlabel("time [s]")
-        fig.suptitle(f"{log.name}: residual before / after "
-                     f"({', '.join(d.accepted) or 'no effect added'})")
-        fig.tight_layout()
+        title = (f"{log.name}: residual before / after "
+                 f"({', '.join(d.accepted) or 'no effect added'})")
+        lines = textwrap.wrap(title, 90)
+        fig.suptitle("\n".join(lines), fontsize=10)
+        fig.tight_layout(rect=(0, 0, 1, 1 - 0.012 * len(lines)))
         path = os.path.join(folder, f"residual_{log.name}.png")
         tmp = path + ".tmp.png"
         fig.savefig(tmp, dpi=110)
