@@ -285,11 +285,11 @@ def apply_terrain(circuit: Circuit, log: Log) -> list[str]:
     found = log_terrain(log)
     if found is None:
         return []
+    tx, tz = found
     notes = []
     for name, c in circuit.components.items():
         if c.type_name != "fee_soil":
             continue
-        tx, tz = found
         if np.array_equal(np.asarray(c["terrain_x"], float), tx) and \
                 np.array_equal(np.asarray(c["terrain_z"], float), tz):
             continue

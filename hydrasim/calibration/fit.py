@@ -310,25 +310,20 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
             # Broyden's rank-one update along the step just accepted: the slope over
             # the whole step, not the local one
             du, dr = u - state["at"], r0 - state["r_at"]
+            J = state["J"]
             if float(du @ du) > 0:
-                J = state["J"] + np.outer(dr - state["J"] @ du, du) / float(du @ du)
-            else:
-                J = state["J"]
-            state["short"] = state["short"] + 1 if np.max(np.abs(du)) < h else 0
-            state["J"], state["at"], state["r_at"] = J, u, r0
-            if state["short"] >= 2:
-                raise _Resolved(u, r0, J)
-            return J
-        steps = []
-        for j in range(len(u)):
-            uj = u.copy()
-            d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
-            uj[j] += d
-            steps.append((uj, d))
-        jobs = [(params, uj, window, rtol) for uj, _ in steps]
-        cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
-            [local(j) for j in jobs]
-        J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
+                J = J + np.outer(dr - J @ du, du) / float(du @ du)
+        else:
+            steps = []
+            for j in range(len(u)):
+                uj = u.copy()
+                d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
+                uj[j] += d
+                steps.append((uj, d))
+            jobs = [(params, uj, window, rtol) for uj, _ in steps]
+            cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
+                [local(j) for j in jobs]
+            J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
         # scipy evaluates the Jacobian at every accepted point: the step since the last
         short = state["at"] is not None and np.max(np.abs(u - state["at"])) < h
         state["short"] = state["short"] + 1 if short else 0

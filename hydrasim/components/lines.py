@@ -103,9 +103,9 @@ class Hose(Component):
         return {"A": {"p": self["p_init"]}, "B": {"p": self["p_init"]}}
 
     def pack(self, fluid):
-        vol = math.pi * self["diameter"] ** 2 / 4 * self["length"]
+        area = math.pi * self["diameter"] ** 2 / 4
+        vol = area * self["length"]
         mu = fluid.density * fluid.viscosity
         r = 128 * mu * self["length"] / (math.pi * self["diameter"] ** 4)
-        area = math.pi * self["diameter"] ** 2 / 4
         k = self["loss_coefficient"] * fluid.density / (2 * area ** 2)
         return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r, k]

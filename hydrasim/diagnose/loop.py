@@ -139,7 +139,7 @@ def _at_bound(p: FitParam, v: float) -> str:
     the scaled range), else ''. A value pressed against the physical range
     of its effect is a sign the effect stands in for another."""
     a, b = p.u_bounds()
-    u = p.to_u(min(max(v, p.lo), p.hi)) if p.log_scale else p.to_u(v)
+    u = p.to_u(min(max(v, p.lo), p.hi))
     span = b - a
     if not math.isfinite(span) or span <= 0:
         return ""
@@ -152,9 +152,7 @@ def _scanned_start(c: Candidate) -> bool:
     grid) nor a sensor calibration (acts on the reading only: its cost is a
     quadratic the fit solves in a step or two)."""
     return (len(c.params) == 1 and c.effect not in SCANNED and
-            not c.effect.startswith("sensor_") and
-            math.isfinite(c.params[0].hi - c.params[0].lo) and
-            abs(c.params[0].hi - c.params[0].lo) < 1e20)
+            not c.effect.startswith("sensor_") and abs(c.params[0].hi - c.params[0].lo) < 1e20)
 
 
 def _score(d, e, two_sided: bool = False) -> tuple[float, int]:

@@ -205,18 +205,43 @@ def test_open_centre_full_stroke_sends_all_flow_through_load():
     assert rn["sec.q_B"][-1] == pytest.approx(1e-3, rel=1e-5)
 
 
-def test_open_centre_metering_and_bypass_gains_scale_the_tables():
-    """metering_gain scales the four metering tables, bypass_gain the bypass
-    one: the packed areas are the datasheet's curves times the gains."""
-    import hydrasim
-    from tests.conftest import ROOT
-    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
-    v = c.component("boom_valve")
-    base = np.array(v.pack(c.fluid))
-    v.values["metering_gain"], v.values["bypass_gain"] = 0.8, 1.5
-    scaled = np.array(v.pack(c.fluid))
-    n = v["stroke"].size
-    head = len(base) - 5 * n
-    np.testing.assert_array_equal(scaled[:head], base[:head])
-    np.testing.assert_allclose(scaled[head:head + 4 * n], 0.8 * base[head:head + 4 * n])
-    np.testing.assert_allclose(scaled[head + 4 * n:], 1.5 * base[head + 4 * n:])
+def test_open_centre_metering_and_bypass_gains_scale_the_flow_areas():
+    """60 L/min through a section into tank: centred, all of it through the
+    bypass; at full stroke with A to tank and CI closed, all of it P->A.
+    Each drop is the orifice law on the datasheet area times the gain,
+    dp = rho/2 (Q / (Cd g A))^2 (bypass 140 mm^2 at the centre, P-A 110 mm^2
+    at full stroke)."""
+    text = """
+        fluid: {density: 860}
+        simulation: {t_end: 0.3 s, output_step: 1 ms, rtol: 1e-8}
+        components:
+          src: {type: flow_source, flow: 60 L/min}
+          vol: {type: volume, volume: 0.1 L}
+          tank: {type: tank, pressure: 0.1 MPa}
+          vb: {type: volume, volume: 0.1 L}
+          cmd: {type: constant, value: CMD}
+          section:
+            type: open_centre_valve
+            spool_stroke: 10 mm
+            time_constant: 5 ms
+            stroke:      [0, 1.5 mm, 2.5 mm, 3.5 mm, 5 mm, 6.5 mm, 8 mm, 10 mm]
+            area_PA:     [0, 0, 4.4 mm^2, 13.2 mm^2, 33 mm^2, 60.5 mm^2, 88 mm^2, 110 mm^2]
+            area_PB:     [0, 0, 2.8 mm^2, 8.4 mm^2, 21 mm^2, 38.5 mm^2, 56 mm^2, 70 mm^2]
+            area_AT:     [0, 0, 5.6 mm^2, 16.8 mm^2, 42 mm^2, 77 mm^2, 112 mm^2, 140 mm^2]
+            area_BT:     [0, 0, 4.4 mm^2, 13.2 mm^2, 33 mm^2, 60.5 mm^2, 88 mm^2, 110 mm^2]
+            area_bypass: [140 mm^2, 126 mm^2, 98 mm^2, 63 mm^2, 28 mm^2, 7 mm^2, 0, 0]
+            metering_gain: MG
+            bypass_gain: BG
+            transition_pressure: 100     # Pa: the turbulent law down to small drops
+        connections:
+          - [src.port, vol.port, section.P, section.CI]
+          - [section.CO, section.T, section.A, tank.port]
+          - [section.B, vb.port]
+          - [cmd.out, section.cmd]
+    """
+    q, cd, rho = 1e-3, 0.7, 860.0
+    for cmd, area, mg, bg in ((0, 140e-6, 1.0, 0.6), (1, 110e-6, 0.8, 1.0)):
+        r = run(text.replace("CMD", str(cmd)).replace("MG", str(mg)).replace("BG", str(bg)))
+        gain = bg if cmd == 0 else mg
+        dp = r["vol.p"][-1] - 0.1e6
+        assert dp == pytest.approx(rho / 2 * (q / (cd * gain * area)) ** 2, rel=1e-3)
