@@ -273,7 +273,10 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
     shorter than ``h`` in every coordinate: a step the finite-difference
     Jacobian cannot resolve is not progress (on the excavator's friction fits
     the optimiser otherwise crept on in steps of 0.02 % of the value, each
-    lowering the cost by about its noise). ``secant``: after the first
+    lowering the cost by about its noise), or after one such trial step that
+    does not lower the cost; the fine stage (finite differences) also after
+    an accepted step shorter than :data:`STOP_SD` of every parameter's
+    standard error (nothing the data can tell apart). ``secant``: after the first
     finite-difference Jacobian, Broyden's rank-one updates along the
     accepted steps (one run per iteration instead of 1 + n). ``rtol``: the
     IDA tolerance of this run's replays (default: the ReplaySet's)."""
@@ -281,7 +284,7 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
     rs.set_rtol(rtol)
     lo = np.array([p.u_bounds()[0] for p in params])
     hi = np.array([p.u_bounds()[1] for p in params])
-    state = {"n": None, "u": None, "r": None, "at": None, "short": 0}
+    state = {"n": None, "u": None, "r": None, "at": None, "short": 0, "moved": None}
 
     def checked(r):
         if r is None:
@@ -299,6 +302,14 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
     def fun(u):
         r = checked(local((params, u, window, rtol)))
         state["u"], state["r"] = np.array(u), r
+        at = state["at"]
+        if at is not None and np.max(np.abs(u - at)) < h and \
+                float(r @ r) >= float(state["r_at"] @ state["r_at"]):
+            # a trial step shorter than the finite-difference step that does not lower
+            # the cost: the fit is down to the cost's noise (scipy would shrink its
+            # trust region and try again; on the excavator's air content four more
+            # runs of every log, none of them resolvable)
+            raise _Resolved(at, state["r_at"], state["J"])
         return r
 
     def jac(u):
@@ -326,9 +337,11 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
             J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
         # scipy evaluates the Jacobian at every accepted point: the step since the last
         short = state["at"] is not None and np.max(np.abs(u - state["at"])) < h
+        state["moved"] = None if state["at"] is None else u - state["at"]
         state["short"] = state["short"] + 1 if short else 0
         state["at"], state["r_at"], state["J"] = u, r0, J
-        if state["short"] >= 2:
+        if state["short"] >= 2 or (not secant and state["moved"] is not None and
+                                   np.all(np.abs(state["moved"]) < STOP_SD * _sd_u(J, r0))):
             raise _Resolved(u, r0, J)
         return J
 
@@ -338,6 +351,18 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
     except _Resolved as stop:
         return stop.u, float(0.5 * np.sum(stop.r ** 2)), stop.J, stop.r
     return sol.x, float(sol.cost), sol.jac, sol.fun
+
+
+#: the fine stage stops after an accepted step below this share of every
+#: parameter's standard error: on the excavator a valve-gain fit otherwise took
+#: six more runs of every log to move 0.2 % inside its +-10 % interval
+STOP_SD = 0.1
+
+
+def _sd_u(J, r) -> np.ndarray:
+    """Standard errors in the scaled coordinates from the Jacobian, as the
+    fit reports them (:func:`_uncertainty`)."""
+    return _uncertainty(J, r)[1]
 
 
 class _Resolved(Exception):
@@ -353,7 +378,7 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               max_nfev: int = 60, solver: str | None = None, seed: int = 0,
               rtol: float | None = None, holdout: list[Log] | None = None,
               coarse: float = 0.0, ftol: float | None = None,
-              coarse_rtol: float | None = None) -> Calibration:
+              coarse_rtol: float | None = None, report_start: bool = True) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -368,7 +393,11 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     when an iteration lowers the cost by less than this share (default
     :data:`FTOL`, the solver noise of the cost). ``coarse_rtol``: the IDA
     tolerance of the coarse stage (default: the circuit's own, not tighter
-    than ``rtol``; the averaged residual does not need the fine one's)."""
+    than ``rtol``; the averaged residual does not need the fine one's).
+    ``report_start=False``: no cost and metrics at the start values (on the
+    fit and the holdout logs: ``cost_before``, ``metrics_before``,
+    ``holdout_before`` stay empty; diagnose scores its candidates by their
+    fitted costs only and saves the runs)."""
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
@@ -377,10 +406,12 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
         coarse_rtol = max(float(circuit.settings.rtol), rtol)
     rs = ReplaySet(circuit, logs, refs, channels, solver, rtol)
     nominal = np.array([p.nominal for p in params])
-    r0 = rs.residual(nominal)
-    if r0 is None:
-        raise HydrasimError(f"the model cannot run at the nominal values: {rs.last_error}")
-    before = rs.metrics(nominal)
+    r0, before = None, []
+    if report_start:
+        r0 = rs.residual(nominal)
+        if r0 is None:
+            raise HydrasimError(f"the model cannot run at the nominal values: {rs.last_error}")
+        before = rs.metrics(nominal)
     u_nom = np.array([p.to_u(p.nominal) for p in params])
     u_starts = [u_nom]
     if starts > 1:
@@ -402,15 +433,7 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
     # uncertainty from the Jacobian in scaled coordinates, mapped to physical units
     m, n = jac.shape
-    rho = _lag1(res)
-    m_eff = max(m * (1 - rho) / (1 + rho), n + 1.0)
-    s2 = 2 * cost / max(m_eff - n, 1.0)
-    jtj = jac.T @ jac * (m_eff / m)
-    try:
-        cov_u = s2 * np.linalg.inv(jtj)
-    except np.linalg.LinAlgError:
-        cov_u = np.full((n, n), np.inf)
-    sd_u = np.sqrt(np.clip(np.diag(cov_u), 0, np.inf))
+    cov_u, sd_u, m_eff = _uncertainty(jac, res)
     std = np.array([abs(p.dx_du(xi)) * s for p, xi, s in zip(params, x, sd_u)])
     ci = np.array([[p.from_u(ui - 1.96 * s), p.from_u(ui + 1.96 * s)]
                    for p, ui, s in zip(params, u, sd_u)])
@@ -423,11 +446,15 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     hc_before = hc_after = math.nan
     if holdout:
         hs = ReplaySet(circuit, holdout, refs, channels, solver, rtol)
-        hold_before, hold_after = hs.metrics(nominal), hs.metrics(x)
-        rb, ra = hs.residual(nominal), hs.residual(x)
-        hc_before = math.inf if rb is None else float(0.5 * np.sum(rb ** 2))
+        if report_start:
+            hold_before = hs.metrics(nominal)
+            rb = hs.residual(nominal)
+            hc_before = math.inf if rb is None else float(0.5 * np.sum(rb ** 2))
+        hold_after = hs.metrics(x)
+        ra = hs.residual(x)
         hc_after = math.inf if ra is None else float(0.5 * np.sum(ra ** 2))
-    return Calibration(params, x, std, ci, corr, float(0.5 * np.sum(r0 ** 2)), cost, starts_out,
+    cost0 = float(0.5 * np.sum(r0 ** 2)) if r0 is not None else math.nan
+    return Calibration(params, x, std, ci, corr, cost0, cost, starts_out,
                        before, after, hold_before, hold_after, hc_before, hc_after, m, m_eff,
                        time.perf_counter() - t0, runs)
 
@@ -448,6 +475,21 @@ def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None, coarse_rtol=Non
         u = _solve(rs, params, u, max_nfev, pool, coarse, max(ftol or FTOL, COARSE_FTOL),
                    h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[0]
     return _solve(rs, params, u, max_nfev, pool, ftol=ftol, rtol=fine_rtol)
+
+
+def _uncertainty(J, r):
+    """(covariance, standard errors, effective number of residuals) in the
+    scaled coordinates: ``s^2 (J^T J)^-1`` with the residuals' lag-1
+    autocorrelation rho counted in, ``m_eff = m (1 - rho) / (1 + rho)``."""
+    m, n = J.shape
+    rho = _lag1(r)
+    m_eff = max(m * (1 - rho) / (1 + rho), n + 1.0)
+    s2 = float(r @ r) / max(m_eff - n, 1.0)
+    try:
+        cov_u = s2 * np.linalg.inv(J.T @ J * (m_eff / m))
+    except np.linalg.LinAlgError:
+        cov_u = np.full((n, n), np.inf)
+    return cov_u, np.sqrt(np.clip(np.diag(cov_u), 0, np.inf)), m_eff
 
 
 def _lag1(r: np.ndarray) -> float:

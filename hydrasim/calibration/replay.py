@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,9 @@ from hydrasim.units import UnitError
 #: parameters of the replay itself rather than of a component
 DRIVE_PARAMS = {"delay": "s", "gain": "1"}                # drive:COLUMN.delay|gain
 CHANNEL_PARAMS = {"lag": "s", "offset": "any", "gain": "1"}   # channel:COLUMN.lag|offset|gain
+#: runs a Replay remembers (see :meth:`Replay.run`)
+MEMO = 8
+MEMO_RTOL = 1e-8
 
 
 @dataclass(frozen=True)
@@ -159,7 +163,7 @@ class Replay:
         self.sensor = {c.column: {"lag": c.lag, "offset": 0.0, "gain": 1.0} for c in chans}
         self.model = assemble(self.circuit)
         self.runs = 0
-        self._last = None          # (values, channels) of the last run: asked again, reused
+        self._memo = OrderedDict()  # (rtol, values) -> (channels, result) of the last runs
 
     # ---- parameters into the assembled model -----------------------------------------
     def _apply(self, values) -> None:
@@ -213,14 +217,25 @@ class Replay:
                 P[poff[r]:poff[r + 1]] = packed
 
     def run(self, values=None) -> dict[str, np.ndarray]:
-        """Simulated channels {log column: array on the log's time base}. The
-        same values twice in a row (a residual and then the metrics at the
-        optimum) are simulated once."""
+        """Simulated channels {log column: array on the log's time base}.
+        Values asked again (equal to within 1e-8 of each value, at the same
+        tolerance) within the last :data:`MEMO` runs are not simulated again:
+        a fit asks for the same point several times (the residual, then the
+        Jacobian's base point after a step the bounds cut to nothing, then the
+        metrics at the optimum; measured on an excavator friction fit: 5 of
+        its 12 fine-stage runs). Within 1e-8, not equal: scipy's bounded least
+        squares moves a point on a bound inside by 1e-10 of the scaled
+        coordinate (1.2e-9 of the value there), which changes the simulation
+        far below its solver error."""
         import hydrasim
         if values is not None:
             key = (self.rtol, *(float(v) for v in values))
-            if self._last is not None and self._last[0] == key:
-                return {k: v.copy() for k, v in self._last[1].items()}
+            for old in reversed(self._memo):
+                if old[0] == key[0] and all(abs(a - b) <= MEMO_RTOL * max(abs(a), abs(b))
+                                            for a, b in zip(old[1:], key[1:])):
+                    self._memo.move_to_end(old)
+                    channels, self.last_result = self._memo[old]
+                    return {k: v.copy() for k, v in channels.items()}
             self._apply(values)
         self.runs += 1
         result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
@@ -236,8 +251,10 @@ class Replay:
             if sn["lag"] > 0:
                 y = first_order_lag(self.t, y, sn["lag"])
             out[c.column] = sn["gain"] * y + sn["offset"]
-        self._last = (key, {k: v.copy() for k, v in out.items()}) if values is not None \
-            else None
+        if values is not None:
+            self._memo[key] = ({k: v.copy() for k, v in out.items()}, result)
+            while len(self._memo) > MEMO:
+                self._memo.popitem(last=False)
         return out
 
 

@@ -52,6 +52,7 @@ from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate, residual_pa
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import signature, strongest
+from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import Log
 
 
@@ -66,6 +67,7 @@ class Round:
     lags: dict[str, float]
     wall_evidence: float = 0.0                        # [s] residual, signatures, probes
     wall_fits: float = 0.0                            # [s] the candidates' fits
+    probes: int = 0                                   # simulated probes (all fit logs each)
 
 
 @dataclass
@@ -101,6 +103,32 @@ def _residual_job(args):
     return rs.residual(values)
 
 
+def _probe_job(args):
+    """Simulated channels of each of the logs ([{column: array}], None if the
+    model cannot run there)."""
+    circuit, logs, groups, values, channels, rtol = args
+    rs = ReplaySet(circuit, logs, groups, channels, None, rtol)
+    try:
+        return [sim for _, sim in rs.runs(values)]
+    except HydrasimError:
+        return None
+
+
+def _acts_on(c: Candidate, log: Log) -> bool:
+    """False where candidate c cannot change log's replay at all: a delay of
+    a command that is constant in the log, a gain on one that is zero
+    throughout (the free-air logs drive one joint each: a boom command delay
+    need not be simulated on the arm's log; its replay there is the base
+    run's, exactly)."""
+    if c.effect not in ("command_delay", "command_gain") or c.target not in log:
+        return True
+    y = np.asarray(log.column(c.target), float)
+    y = y[np.isfinite(y)]
+    if not len(y):
+        return False
+    return bool(np.ptp(y) > 0) if c.effect == "command_delay" else bool(np.any(y != 0))
+
+
 #: points of the start scan of a candidate's parameter (see :func:`_scan_start`)
 SCAN_POINTS = 9
 
@@ -128,10 +156,13 @@ def _scan_start(circuit, logs, ps, channels, rtol, coarse) -> list[FitParam]:
 
 def _fit_job(args):
     circuit, logs, ps, channels, rtol, holdout, coarse, workers, scan_rtol = args
+    t0 = time.perf_counter()
     if scan_rtol is not None:
         ps = _scan_start(circuit, logs, ps, channels, scan_rtol, coarse)
-    return calibrate(circuit, logs, ps, channels=channels, workers=workers, rtol=rtol,
-                     holdout=holdout, coarse=coarse)
+    cal = calibrate(circuit, logs, ps, channels=channels, workers=workers, rtol=rtol,
+                    holdout=holdout, coarse=coarse, report_start=False)
+    cal.wall = time.perf_counter() - t0          # the scan included
+    return cal
 
 
 def _at_bound(p: FitParam, v: float) -> str:
@@ -272,11 +303,24 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                     sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                         for g in grid]
                     continue
+                act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg)]
+                if not act:
+                    continue                  # acts on none of the logs: evidence 0
                 for g in grid:
-                    jobs.append((circuit, fit_logs, groups(params + c.params),
-                                 np.concatenate([values, g]), channels, probe_rtol, coarse))
-                    owner.append((i, g))
-            outs = run(jobs)
+                    jobs.append((circuit, [fit_logs[k] for k in act], groups(params + c.params),
+                                 np.concatenate([values, g]), channels, probe_rtol))
+                    owner.append((i, g, act))
+            sims = list(pool.map(_probe_job, jobs)) if pool else [_probe_job(j) for j in jobs]
+            outs = []
+            for (_, _, act), sim in zip(owner, sims):
+                if sim is None:
+                    outs.append(None)
+                    continue
+                # the logs the candidate cannot act on keep the base run
+                mine = dict(zip(act, sim))
+                outs.append(residual_pair([(rp, mine.get(k, base)) for k, (rp, base)
+                                           in enumerate(bases)], coarse))
+            owner = [(i, g) for i, g, _ in owner]
             for i, lst in sensor_probes.items():
                 for g, r in lst:
                     owner.append((i, g))
@@ -331,7 +375,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                          "at_bound": [_at_bound(p, v) for p, v in zip(c.params, new_vals)],
                          "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
                          "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
-                         "gain": gain, "significant": significant, "cal": cal}
+                         "gain": gain, "significant": significant, "wall": cal.wall,
+                         "cal": cal}
                 tried.append(entry)
                 if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
                     best = (c, entry)
@@ -341,7 +386,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
                 {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
                 best[0].name if best else None, sigs, lags, t_fits - t_round,
-                time.perf_counter() - t_fits))
+                time.perf_counter() - t_fits, len(jobs)))
             if best is None:
                 break
             c, entry = best
