@@ -113,7 +113,9 @@ components:
     # phi sits at the fit's lower bound: the FEE's depth law does not match these digs
     # (docs/soil.md). Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
     # (Refitted 2026-12-13 after the carried soil's weight got its sign right: delta
-    # 31.9 -> 24.5 deg.)
+    # 31.9 -> 24.5 deg.) Not yet the deep-cut law of excavator_20t_soil.yaml (2026-12-14):
+    # the planner's and surrogate's figures (docs/control.md, docs/benchmarks.md) were
+    # measured with this soil; moving the planner to it is its own step.
     type: fee_soil
     phi: 10 deg
     delta: 24.5 deg

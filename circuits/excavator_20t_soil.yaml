@@ -105,16 +105,20 @@ components:
     arm_angle_init: -60 deg
     bucket_angle_init: -40 deg
   soil:
-    # phi, delta, cohesion fitted on the three field digs by hydrasim.soil.estimate
-    # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3;
-    # phi sits at the fit's lower bound: the FEE's depth law does not match these digs
-    # (docs/soil.md). Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
-    # (Refitted 2026-12-13 after the carried soil's weight got its sign right: delta
-    # 31.9 -> 24.5 deg.)
+    # Fitted on the three field digs by hydrasim.soil.estimate.fit_fee_deep
+    # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3:
+    # the deep-cut law (docs/soil.md): the wedge stops deepening below the critical depth,
+    # and the soil inside the bucket does not load the wedge (surcharge 0). Force RMS
+    # against the logs' statics 11.8 kN (the plain FEE's best: 23.7 kN). phi sits on the
+    # fit's lower bound (10 deg): the law still grows faster with depth than the digs.
+    # Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
+    # (2026-12-13: phi 10, delta 24.5 deg, c 0, no critical depth, full surcharge.)
     type: fee_soil
     phi: 10 deg
-    delta: 24.5 deg
-    cohesion: 0 kPa
+    delta: 20.7 deg
+    cohesion: 21.6 kPa
+    critical_depth: 0.987 m
+    surcharge: 0
     density: 1700 kg/m^3
     width: 1.1 m
     capacity: 1.0 m^3

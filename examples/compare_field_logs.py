@@ -8,6 +8,7 @@ write the metrics tables to docs/field-compare.md.
 from __future__ import annotations
 
 import argparse
+import math
 import pathlib
 import sys
 import time
@@ -53,11 +54,15 @@ def main(argv=None):
         md += [f"## {name} ({cmp.log.duration:g} s, compare {wall:.2f} s)", "",
                report.markdown_table(cmp), ""]
         print(f"{name}: done in {wall:.2f} s", flush=True)
+    soil = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml").component("soil")
     md += ["# With the soil (`circuits/excavator_20t_soil.yaml`)", "",
-           "The same machine with the Fundamental Earthmoving Equation at the tooth tip "
-           "(sandy-loam values from the literature, not fitted: phi 35 deg, delta 22 deg, "
-           "c 5 kPa, 1700 kg/m^3) on the dig logs: the first physical effect added from the "
-           "residual above (the dig pressures the datasheet model could not produce).", ""]
+           "The same machine with the Fundamental Earthmoving Equation at the tooth tip on the "
+           "dig logs, the soil fitted on the digs' statics (docs/soil.md): phi "
+           f"{math.degrees(soil['phi']):.1f} deg, delta {math.degrees(soil['delta']):.1f} deg, "
+           f"c {soil['cohesion'] / 1e3:.1f} kPa, {soil['density']:.0f} kg/m^3, critical depth "
+           f"{soil['critical_depth']:.3f} m, surcharge share {soil['surcharge']:g}: the first "
+           "physical effect added from the residual above (the dig pressures the datasheet "
+           "model could not produce).", ""]
     for name in ("dig_surface", "dig_1m", "dig_2m"):
         cmp, wall = run(ROOT / "circuits" / "excavator_20t_soil.yaml",
                         ROOT / "data" / "excavator-field" / f"{name}.csv",

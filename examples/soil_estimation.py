@@ -47,9 +47,16 @@ def main(argv=None):
     fixed = {"gamma": args.density} if args.density else None
 
     print("## Joint fit on the three digs\n")
-    for label, fx in (("gamma free", None), (f"gamma held at {args.density:g}", fixed)):
-        fit = E.fit_fee(DigGeometry.concat(list(digs.values())), fixed=fx)
+    both = DigGeometry.concat(list(digs.values()))
+    for label, fx, deep in (("plain FEE, gamma free", None, False),
+                            (f"plain FEE, gamma held at {args.density:g}", fixed, False),
+                            ("deep-cut law, gamma free", None, True),
+                            (f"deep-cut law, gamma held at {args.density:g}", fixed, True)):
+        fit = E.fit_fee_deep(both, fixed=fx, surcharge=0.0) if deep else \
+            E.fit_fee(both, fixed=fx)
         v, s = fit.values, fit.std
+        if deep:
+            label += f" (critical depth {fit.critical_depth:.3f} m, no surcharge)"
         maes = [np.mean(np.abs(fit.predict(g, E.default_mask(g)) - g.force[E.default_mask(g)]))
                 for g in digs.values()]
         print(f"- {label}: phi {deg(v[0])} +- {deg(s[0])} deg, delta {deg(v[1])} +- "
@@ -59,22 +66,25 @@ def main(argv=None):
               + " / ".join(f"{m / 1e3:.1f}" for m in maes) + " kN")
 
     print("\n## Cross-validation (window 300 samples, predict the next dig)\n")
-    print("| fit on -> predict | samples | analytical MAE [N] | empirical MAE [N] | peak [N] "
-          "| fitted phi / delta / c / gamma |")
-    print("|---|---|---|---|---|---|")
+    print("| law | fit on -> predict | samples | analytical MAE [N] | empirical MAE [N] | "
+          "peak [N] | fitted phi / delta / c / gamma (d_c) |")
+    print("|---|---|---|---|---|---|---|")
     names = list(digs)
-    for k, p in enumerate(E.cross_validate(digs, fixed=fixed)):
-        v = p.fit.values
-        print(f"| {names[k]} -> {p.dig} | {p.samples} | {p.mae_analytical:,.0f} | "
-              f"{p.mae_empirical:,.0f} | {p.peak:,.0f} | {deg(v[0])} deg / {deg(v[1])} deg / "
-              f"{v[2]:.0f} Pa / {v[3]:.0f} |")
+    for law, deep in (("plain FEE", False), ("deep-cut", True)):
+        for k, p in enumerate(E.cross_validate(digs, fixed=fixed, deep=deep)):
+            v = p.fit.values
+            dc = f" ({p.fit.critical_depth:.2f} m)" if deep else ""
+            print(f"| {law} | {names[k]} -> {p.dig} | {p.samples} | {p.mae_analytical:,.0f} | "
+                  f"{p.mae_empirical:,.0f} | {p.peak:,.0f} | {deg(v[0])} deg / {deg(v[1])} deg / "
+                  f"{v[2]:.0f} Pa / {v[3]:.0f}{dc} |")
 
     print("\n## Simulated digs (the field commands through the soil circuit)\n")
     soil = circuit.component("soil")
     relief = max(c["cracking_pressure"] for c in circuit.components.values()
                  if c.type_name == "relief_valve")
     print(f"soil: phi {deg(soil['phi'])} deg, delta {deg(soil['delta'])} deg, c "
-          f"{soil['cohesion']:.0f} Pa, gamma {soil['density']:.0f} kg/m^3; highest relief "
+          f"{soil['cohesion']:.0f} Pa, gamma {soil['density']:.0f} kg/m^3, critical depth "
+          f"{soil['critical_depth']:.3f} m, surcharge {soil['surcharge']:g}; highest relief "
           f"setting {relief / 1e6:.1f} MPa\n")
     print("| dig | peak tip force sim / field [kN] | max depth sim / field [m] | payload [kg] "
           "| peak cap pressure arm / bucket / boom [MPa] | arm p_cap R | bucket p_cap R | wall [s] |")

@@ -117,7 +117,11 @@ def soil_kernel(t, y, yp, res, w, P, I):
     v_held = min(max(vs, 0.0), cap)
     f = 0.0
     if depth > 0.0:
-        f = fee_resistance(depth, wdt, rho, phi, delta, c, gam, v_held, alpha, ca)
+        dc = P[15 + 2 * n]
+        # below a critical depth the soil no longer lifts a wedge to the surface
+        d_fee = dc * math.tanh(depth / dc) if dc > 0.0 else depth
+        f = fee_resistance(d_fee, wdt, rho, phi, delta, c, gam, P[16 + 2 * n] * v_held,
+                           alpha, ca)
         k_inc = P[10 + 2 * n]
         if k_inc != 1.0:                  # the blade's depth inside a harder patch
             z0, z1 = P[13 + 2 * n], min(P[14 + 2 * n], surface)
@@ -167,6 +171,25 @@ class FEESoil(Component):
         dV_s/dt = w d |v| (1 - V_s / capacity)
         payload = gamma min(V_s, capacity)             (soil carried in the bucket)
 
+    Critical depth ``d_c`` (``critical_depth``, default 0: none): a blade
+    cutting deeper than about d_c no longer lifts a wedge of soil to the
+    surface; the soil below fails by flowing around and past the blade
+    (Godwin and Spoor's critical depth, McKyes ch. 4), so the force stops
+    growing with the square of the depth. The wedge is taken at the
+    effective depth (smooth, equal to d for d << d_c, tending to d_c)::
+
+        d_FEE = d_c tanh(d / d_c)      (d above: the tip's depth)
+
+    On the field digs the log's statics reads 36 kN at 0.55 m, 90-100 kN at
+    1.0-1.3 m and no more at 1.7-2.2 m (docs/soil.md).
+
+    Surcharge share ``k_q`` (``surcharge``, default 1): Luengo's convention
+    spreads all of the swept soil V_s over the wedge as a surcharge; the
+    soil that went into the bucket does not rest on the wedge ahead of the
+    blade, and 0 leaves it out (the carried weight, ``payload``, stays)::
+
+        V_s -> k_q V_s  in the N_q term
+
     A hard inclusion (a boulder, a frozen or compacted patch, a hard layer)
     is the box ``inclusion_x`` = [x0, x1] by ``inclusion_z`` = [z0, z1]
     (machine frame) in which the soil is ``inclusion_factor`` k times
@@ -205,7 +228,11 @@ class FEESoil(Component):
               Param("inclusion_factor", "1", 1.0, "soil strength factor inside the inclusion",
                     "positive"),
               Param("inclusion_x", "m", [0.0, 0.0], "inclusion x range [x0, x1]", kind="table"),
-              Param("inclusion_z", "m", [0.0, 0.0], "inclusion z range [z0, z1]", kind="table"))
+              Param("inclusion_z", "m", [0.0, 0.0], "inclusion z range [z0, z1]", kind="table"),
+              Param("critical_depth", "m", 0.0, "depth where the wedge stops deepening "
+                    "(0: none)", "nonnegative"),
+              Param("surcharge", "1", 1.0, "share of the swept soil that loads the wedge",
+                    "nonnegative"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
@@ -225,4 +252,5 @@ class FEESoil(Component):
         return [self["phi"], self["delta"], self["cohesion"], self["density"], self["width"],
                 self["capacity"], self["tooth_angle"], self["speed_smoothing"],
                 self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
-            [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"]]
+            [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"],
+             self["critical_depth"], self["surcharge"]]

@@ -28,6 +28,8 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | soil_tool_friction | each soil model | ``delta`` [rad] (refit) |
 | soil_cohesion | each soil model | ``cohesion`` [Pa] |
 | soil_density | each soil model | ``density`` [kg/m^3] (refit: wedge and payload weight) |
+| soil_critical_depth | each soil model | ``critical_depth`` [m] (the wedge's depth saturates) |
+| soil_surcharge | each soil model | ``surcharge`` [1] (share of the swept soil on the wedge, refit) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
@@ -122,7 +124,27 @@ def _soil(circuit, name, c) -> list[Candidate]:
     out.append(_offered(circuit, "soil_cohesion", name, [f"{name}.cohesion"], coh, 5e3, 100.0,
                         2e5, "soil cohesion: a strength independent of depth; force from "
                         "the first centimetres"))
+    dc = c["critical_depth"]
+    deep = "critical depth: below it the soil flows past the blade instead of lifting a " \
+        "wedge, and the force stops growing with depth squared"
+    if dc > 0:
+        out.append(_offered(circuit, "soil_critical_depth", name, [f"{name}.critical_depth"],
+                            dc, dc, 0.2, 20.0, deep))
+    else:                   # none declared: "off" is a depth far below any dig's
+        out.append(Candidate("soil_critical_depth", name, [_fp(
+            circuit, [f"{name}.critical_depth"], 0.2, CRITICAL_DEPTH_OFF, 1.5)],
+            [CRITICAL_DEPTH_OFF], [1.5], deep))
+    q = c["surcharge"]
+    out.append(Candidate("soil_surcharge", name, [_fp(
+        circuit, [f"{name}.surcharge"], 0.0, max(1.5, 2 * q), q)], [q], [0.5 * q if q > 0 else 0.5],
+        "share of the swept soil resting on the wedge as a surcharge (the declared value "
+        "refitted; the soil inside the bucket does not load the soil ahead of it)"))
     return out
+
+
+#: [m] the critical depth that stands for "none" in the effect library (a
+#: 2 m deep cut at d_c = 20 m meets the wedge of 1.99 m)
+CRITICAL_DEPTH_OFF = 20.0
 
 
 def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Candidate]:

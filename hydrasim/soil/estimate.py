@@ -57,9 +57,11 @@ V_EPS = 0.02                                  # m/s: as the fee_soil component
 
 
 @njit(cache=True)
-def fee_wrench_jacobian(d, w, rho, vs, alpha, vx, vz, pw, phi, delta, c, gam):
+def fee_wrench_jacobian(d, w, rho, vs, vq, alpha, vx, vz, pw, phi, delta, c, gam):
     """Model wrench (n, 3) as the payload-free inverse statics reads it, and
-    its partials (n, 3, 4) with respect to Psi (see module docstring)."""
+    its partials (n, 3, 4) with respect to Psi (see module docstring); ``d``
+    the wedge's depth (the critical depth applied), ``vs`` the carried
+    volume, ``vq`` the surcharge volume."""
     n = d.shape[0]
     W = np.zeros((n, 3))
     J = np.zeros((n, 3, 4))
@@ -70,14 +72,15 @@ def fee_wrench_jacobian(d, w, rho, vs, alpha, vx, vz, pw, phi, delta, c, gam):
         J[k, :, 3] = vs[k] * pw[k, :]
         if d[k] <= 0.0:
             continue
-        f, b = fee_least(d[k], w, rho[k], phi, delta, c, gam, vs[k], alpha[k])
+        q = vq[k]
+        f, b = fee_least(d[k], w, rho[k], phi, delta, c, gam, q, alpha[k])
         g = np.zeros(4)
-        g[0] = (_fee_force(d[k], w, rho[k], b, phi + h, delta, c, gam, vs[k], alpha[k], 0.0)
-                - _fee_force(d[k], w, rho[k], b, phi - h, delta, c, gam, vs[k], alpha[k], 0.0)) / (2 * h)
-        g[1] = (_fee_force(d[k], w, rho[k], b, phi, delta + h, c, gam, vs[k], alpha[k], 0.0)
-                - _fee_force(d[k], w, rho[k], b, phi, delta - h, c, gam, vs[k], alpha[k], 0.0)) / (2 * h)
-        g[2] = _fee_force(d[k], w, rho[k], b, phi, delta, 1.0, 0.0, vs[k], alpha[k], 0.0)  # F is linear
-        g[3] = _fee_force(d[k], w, rho[k], b, phi, delta, 0.0, 1.0, vs[k], alpha[k], 0.0)  # in c, gamma
+        g[0] = (_fee_force(d[k], w, rho[k], b, phi + h, delta, c, gam, q, alpha[k], 0.0)
+                - _fee_force(d[k], w, rho[k], b, phi - h, delta, c, gam, q, alpha[k], 0.0)) / (2 * h)
+        g[1] = (_fee_force(d[k], w, rho[k], b, phi, delta + h, c, gam, q, alpha[k], 0.0)
+                - _fee_force(d[k], w, rho[k], b, phi, delta - h, c, gam, q, alpha[k], 0.0)) / (2 * h)
+        g[2] = _fee_force(d[k], w, rho[k], b, phi, delta, 1.0, 0.0, q, alpha[k], 0.0)  # F is linear
+        g[3] = _fee_force(d[k], w, rho[k], b, phi, delta, 0.0, 1.0, q, alpha[k], 0.0)  # in c, gamma
         W[k, 0] += f * ex
         W[k, 1] += f * ez
         for i in range(4):
@@ -88,20 +91,28 @@ def fee_wrench_jacobian(d, w, rho, vs, alpha, vx, vz, pw, phi, delta, c, gam):
     return W, J
 
 
-def _geometry(geom, m):
+def wedge_depth(depth, critical_depth: float = 0.0):
+    """Depth of the failing wedge [m]: ``d_c tanh(d / d_c)`` below a critical
+    depth ``d_c`` > 0 (the ``fee_soil`` component's law), else ``d``."""
+    depth = np.asarray(depth, float)
+    return critical_depth * np.tanh(depth / critical_depth) if critical_depth > 0 else depth
+
+
+def _geometry(geom, m, critical_depth=0.0, surcharge=1.0):
     """What the model needs per sample (on the samples ``m``)."""
     c = np.ascontiguousarray
     held = np.clip(geom.swept_volume, 0.0, geom.capacity)
     pw = geom.payload_wrench if geom.payload_wrench is not None else np.zeros((len(geom.t), 3))
     pw = np.nan_to_num(pw)
-    return (c(geom.depth[m]), c(geom.rake[m]), c(held[m]), c(geom.alpha[m]), c(geom.vx[m]),
-            c(geom.vz[m]), c(pw[m]))
+    return (c(wedge_depth(geom.depth[m], critical_depth)), c(geom.rake[m]), c(held[m]),
+            c(surcharge * held[m]), c(geom.alpha[m]), c(geom.vx[m]), c(geom.vz[m]), c(pw[m]))
 
 
-def _arrays(geom, mask):
+def _arrays(geom, mask, critical_depth=0.0, surcharge=1.0):
     m = np.asarray(mask, bool) & np.isfinite(geom.fx) & np.isfinite(geom.fz) & \
         np.isfinite(geom.moment)
-    return _geometry(geom, m), np.column_stack([geom.fx[m], geom.fz[m], geom.moment[m]])
+    return (_geometry(geom, m, critical_depth, surcharge),
+            np.column_stack([geom.fx[m], geom.fz[m], geom.moment[m]]))
 
 
 def default_mask(geom, min_depth: float = 0.02, min_speed: float = MIN_SPEED) -> np.ndarray:
@@ -109,11 +120,14 @@ def default_mask(geom, min_depth: float = 0.02, min_speed: float = MIN_SPEED) ->
     return geom.in_soil(min_depth) & (geom.speed > min_speed)
 
 
-def model_wrench(geom, psi, mask=None) -> np.ndarray:
+def model_wrench(geom, psi, mask=None, critical_depth: float = 0.0,
+                 surcharge: float = 1.0) -> np.ndarray:
     """(n, 3) wrench [N, N, N m] the payload-free inverse statics would read
-    for soil ``psi`` = (phi, delta, c, gamma) on the samples ``mask``."""
+    for soil ``psi`` = (phi, delta, c, gamma) on the samples ``mask``, with
+    the ``fee_soil`` component's ``critical_depth`` [m] (0: none) and
+    ``surcharge`` share."""
     m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
-    d, *rest = _geometry(geom, m)
+    d, *rest = _geometry(geom, m, critical_depth, surcharge)
     W, _ = fee_wrench_jacobian(d, geom.width, *rest, *map(float, psi))
     return W
 
@@ -128,12 +142,14 @@ class FEEFit:
     n: int                         # samples used
     seconds: float                 # wall time of the fit
     starts: int
+    critical_depth: float = 0.0    # [m] of the law fitted with (0: none)
+    surcharge: float = 1.0         # share of the swept soil loading the wedge
 
     def params(self) -> dict:
         return dict(zip(NAMES, self.values))
 
     def predict_wrench(self, geom, mask=None) -> np.ndarray:
-        return model_wrench(geom, self.values, mask)
+        return model_wrench(geom, self.values, mask, self.critical_depth, self.surcharge)
 
     def predict(self, geom, mask=None) -> np.ndarray:
         """Tip force magnitude [N] as the payload-free inverse statics reads
@@ -153,14 +169,16 @@ class FEEFit:
 
 
 def fit_fee(geom, mask=None, bounds=BOUNDS, fixed: dict | None = None, starts: int = 16,
-            refine: int = 3, seed: int = 0, moment_arm: float | None = MOMENT_ARM) -> FEEFit:
+            refine: int = 3, seed: int = 0, moment_arm: float | None = MOMENT_ARM,
+            critical_depth: float = 0.0, surcharge: float = 1.0) -> FEEFit:
     """Fit Psi = (phi, delta, c, gamma) to the measured tip wrench on the
     samples ``mask`` (default: :func:`default_mask`; see module docstring);
     ``fixed`` holds some of them (name -> value in SI); ``moment_arm`` [m]
-    divides the moment residuals (None: fit the force components only)."""
+    divides the moment residuals (None: fit the force components only);
+    ``critical_depth``, ``surcharge``: the law's (see :func:`fit_fee_deep`)."""
     t0 = time.perf_counter()
     mask = default_mask(geom) if mask is None else mask
-    (d, rho, vs, al, vx, vz, pw), W_meas = _arrays(geom, mask)
+    (d, rho, vs, vq, al, vx, vz, pw), W_meas = _arrays(geom, mask, critical_depth, surcharge)
     fixed = dict(fixed or {})
     unknown = [k for k in fixed if k not in NAMES]
     if unknown:
@@ -181,7 +199,7 @@ def fit_fee(geom, mask=None, bounds=BOUNDS, fixed: dict | None = None, starts: i
         return p
 
     def model(u):
-        return fee_wrench_jacobian(d, w, rho, vs, al, vx, vz, pw, *full(u))
+        return fee_wrench_jacobian(d, w, rho, vs, vq, al, vx, vz, pw, *full(u))
 
     def res(u):
         return ((model(u)[0] - W_meas) * weights).ravel() / scale_f
@@ -213,7 +231,42 @@ def fit_fee(geom, mask=None, bounds=BOUNDS, fixed: dict | None = None, starts: i
         std[free] = np.inf
     rf = r.reshape(-1, 3)[:, :2]
     return FEEFit(p, std, corr, float(np.sqrt(np.mean(rf ** 2))), int(d.size),
-                  time.perf_counter() - t0, starts)
+                  time.perf_counter() - t0, starts, critical_depth, surcharge)
+
+
+#: critical depths [m] the profile of :func:`fit_fee_deep` tries first
+DEEP_GRID = (0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0)
+
+
+def fit_fee_deep(geom, mask=None, surcharge: float = 1.0, grid=DEEP_GRID, **kw) -> FEEFit:
+    """Psi and the critical depth d_c (the ``fee_soil`` component's law,
+    :func:`wedge_depth`): d_c by its profile (Psi fitted at each d_c of
+    ``grid``, then a golden-section refinement between the neighbours of the
+    best; the least residual wins), Psi by :func:`fit_fee` at it (``kw``).
+    The returned fit's ``critical_depth`` is d_c; its intervals are Psi's at
+    that d_c."""
+    t0 = time.perf_counter()
+    grid = sorted(float(g) for g in grid)
+    fits = {dc: fit_fee(geom, mask, critical_depth=dc, surcharge=surcharge, **kw) for dc in grid}
+
+    def rms(dc):
+        if dc not in fits:
+            fits[dc] = fit_fee(geom, mask, critical_depth=dc, surcharge=surcharge, **kw)
+        return fits[dc].rms
+    k = min(range(len(grid)), key=lambda i: fits[grid[i]].rms)
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    g = 0.6180339887498949
+    x1, x2 = b - g * (b - a), a + g * (b - a)
+    for _ in range(8):
+        if rms(x1) < rms(x2):
+            b, x2 = x2, x1
+            x1 = b - g * (b - a)
+        else:
+            a, x1 = x1, x2
+            x2 = a + g * (b - a)
+    best = min(fits.values(), key=lambda f: f.rms)
+    best.seconds = time.perf_counter() - t0
+    return best
 
 
 BASIS = ("d^2", "cos rho", "alpha", "V_s", "1")
@@ -274,13 +327,15 @@ class Prediction:
 
 
 def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
-                   seed: int = 0) -> list[Prediction]:
+                   seed: int = 0, deep: bool = False) -> list[Prediction]:
     """The protocol of Luengo, Singh and Cannon: walk through the digs in
     order; before each dig (from the second on) fit both models on the last
     ``window`` usable samples (:func:`default_mask`) seen so far, then predict
     that whole dig. ``digs``: name -> DigGeometry, in the order dug. Error:
     mean absolute difference of the tip force magnitude (as the payload-free
-    inverse statics reads it) over the dig's usable samples."""
+    inverse statics reads it) over the dig's usable samples. ``deep``: the
+    analytical model is the deep-cut law (:func:`fit_fee_deep`, no
+    surcharge) instead of the plain FEE."""
     names = list(digs)
     out = []
     for k in range(1, len(names)):
@@ -288,7 +343,8 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
         use = np.flatnonzero(default_mask(seen))[-window:]
         train = np.zeros(len(seen.t), bool)
         train[use] = True
-        fee = fit_fee(seen, train, fixed=fixed, seed=seed)
+        fee = fit_fee_deep(seen, train, surcharge=0.0, fixed=fixed, seed=seed) if deep else \
+            fit_fee(seen, train, fixed=fixed, seed=seed)
         emp = fit_empirical(seen, train)
         g = digs[names[k]]
         m = default_mask(g) & np.isfinite(g.fx) & np.isfinite(g.fz)

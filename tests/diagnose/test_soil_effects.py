@@ -2,7 +2,10 @@
 the soil circuit with a stronger soil than it declares (phi 20 deg against the
 declared 10 deg), the field logs' commands, 1 % noise; diagnose, offered the
 soil effects only, must name the soil friction angle, recover it within 15 %
-and cut the holdout NRMSE at least in half."""
+and cut the holdout NRMSE at least in half. The same for the deep-cut law's
+two parts: digs made with the circuit's critical depth replayed by a circuit
+without one, and digs made without surcharge replayed by one that declares
+Luengo's full surcharge."""
 import math
 import shutil
 
@@ -18,6 +21,7 @@ from tests.conftest import ROOT
 SOIL = ROOT / "circuits" / "excavator_20t_soil.yaml"
 FIELD = ROOT / "data" / "excavator-field"
 SOIL_EFFECTS = ["soil_friction", "soil_tool_friction", "soil_density", "soil_cohesion"]
+DEEP_EFFECTS = SOIL_EFFECTS + ["soil_critical_depth", "soil_surcharge"]
 
 
 def synthetic_dig(tmp_path, name, truth, seed, noise=0.01):
@@ -55,6 +59,34 @@ def test_diagnose_refits_the_soil_a_dig_was_made_in(tmp_path):
     assert d.rounds[0].evidence[0][0] == "soil_friction(soil)"
     k = len(d.params) - len(d.effects[0].params)
     assert d.values[k] == pytest.approx(truth["soil.phi"], rel=0.15)
+    before = np.mean([m.nrmse for m in d.before_holdout])
+    after = np.mean([m.nrmse for m in d.after_holdout])
+    assert after <= 0.5 * before
+
+
+@pytest.mark.parametrize("param, declared, winner", [
+    ("critical_depth", 0.0, "soil_critical_depth(soil)"),     # none declared
+    ("surcharge", 1.0, "soil_surcharge(soil)"),               # Luengo's full surcharge
+])
+def test_diagnose_finds_the_deep_cut_law(tmp_path, param, declared, winner):
+    """Digs made with the soil circuit as it is (critical depth 0.987 m, no
+    surcharge: the law of the field digs); the circuit diagnosed declares
+    ``declared`` instead. The 1 m dig is fitted, the 2 m dig held out (the
+    critical depth matters below a metre)."""
+    truth_c = hydrasim.load_circuit(SOIL)
+    truth = truth_c.component("soil")[param]
+    fit = synthetic_dig(tmp_path, "dig_1m", {}, seed=1)
+    hold = synthetic_dig(tmp_path, "dig_2m", {}, seed=2)
+    c = hydrasim.load_circuit(SOIL)
+    c.component("soil").values[param] = declared
+    d = diagnose(c, [fit], [hold], workers=2, effects=DEEP_EFFECTS)
+    assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
+    assert d.rounds[0].evidence[0][0] == winner
+    k = len(d.params) - len(d.effects[0].params)
+    if truth > 0:
+        assert d.values[k] == pytest.approx(truth, rel=0.15)
+    else:                           # no surcharge: the share fitted to (near) nought
+        assert abs(d.values[k]) < 0.05
     before = np.mean([m.nrmse for m in d.before_holdout])
     after = np.mean([m.nrmse for m in d.after_holdout])
     assert after <= 0.5 * before

@@ -29,10 +29,11 @@ def dig(machine):
     return from_log(machine, read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
 
 
-def _synthetic(g, seed):
-    """The dig's geometry with the model's wrench at TRUE plus noise of 5 %
-    of the force magnitude on each component (and 5 % on the moment)."""
-    W = E.model_wrench(g, TRUE)
+def _synthetic(g, seed, **law):
+    """The dig's geometry with the model's wrench at TRUE (and the law's
+    critical depth and surcharge) plus noise of 5 % of the force magnitude on
+    each component (and 5 % on the moment)."""
+    W = E.model_wrench(g, TRUE, None, **law)
     rng = np.random.default_rng(seed)
     F = np.hypot(W[:, 0], W[:, 1])
     s = copy.copy(g)
@@ -85,6 +86,33 @@ def test_recovers_all_four_soil_parameters(dig, seed):
     assert err.max() < 0.10, err
     assert np.all(np.abs(fit.values - TRUE) < 4 * fit.std)
     assert fit.n == 300
+
+
+def test_wedge_depth_saturates_at_the_critical_depth():
+    d = np.array([0.01, 0.5, 1.0, 3.0, 10.0])
+    np.testing.assert_allclose(E.wedge_depth(d, 0.0), d)                 # none
+    got = E.wedge_depth(d, 1.0)
+    assert got[0] == pytest.approx(0.01, rel=1e-4)                      # d << d_c: d
+    assert got[-1] == pytest.approx(1.0, rel=1e-8)                      # d >> d_c: d_c
+    assert np.all(np.diff(got) > 0) and np.all(got <= d)
+
+
+def test_recovers_the_critical_depth_by_its_profile(dig):
+    """Wrenches made with a critical depth of 0.9 m and no surcharge (the
+    deep-cut law of the field digs) on the whole 1 m dig, 5 % noise: the
+    profile over d_c finds it within 10 %, and Psi within 10 %; the law
+    without a critical depth fits those wrenches worse."""
+    g = _synthetic(dig, 3, critical_depth=0.9, surcharge=0.0)
+    fit = E.fit_fee_deep(g, surcharge=0.0, fixed={"gamma": TRUE[3]})
+    assert fit.critical_depth == pytest.approx(0.9, rel=0.10)
+    assert fit.surcharge == 0.0
+    err = np.abs(fit.values - TRUE)[:3] / TRUE[:3]
+    assert err.max() < 0.10, err
+    plain = E.fit_fee(g, surcharge=0.0, fixed={"gamma": TRUE[3]})
+    assert plain.rms > 1.2 * fit.rms
+    # the fit predicts with its own law
+    np.testing.assert_allclose(fit.predict_wrench(g), E.model_wrench(
+        g, fit.values, None, fit.critical_depth, 0.0))
 
 
 def test_held_parameters_stay_put(dig):

@@ -42,10 +42,15 @@ def test_soil_resists_the_dig():
     np.testing.assert_allclose(cos_dev, math.cos(soil["delta"]), rtol=1e-9)
     assert np.all((vx * fz - vz * fx)[moving] > 0)          # clockwise from -v
     # ... with the FEE force at the depth and rake it reports
+    # (the wedge at d_c tanh(d / d_c) below the critical depth, the swept soil's share
+    # as its surcharge: the circuit's deep-cut law)
+    dc, q = soil["critical_depth"], soil["surcharge"]
+    assert dc > 0 and q == 0.0
     for k in np.flatnonzero(inside)[::40]:
-        ref = fee_resistance(r["soil.depth"][k], soil["width"], r["soil.rake"][k], soil["phi"],
-                             soil["delta"], soil["cohesion"], soil["density"],
-                             min(max(r["soil.swept_volume"][k], 0.0), soil["capacity"]))
+        d = r["soil.depth"][k]
+        ref = fee_resistance(dc * math.tanh(d / dc), soil["width"], r["soil.rake"][k],
+                             soil["phi"], soil["delta"], soil["cohesion"], soil["density"],
+                             q * min(max(r["soil.swept_volume"][k], 0.0), soil["capacity"]))
         assert r["soil.force"][k] == pytest.approx(ref, rel=1e-9)
         sp = math.sqrt(vx[k] ** 2 + vz[k] ** 2 + 0.02 ** 2)
         assert math.hypot(fx[k], fz[k]) == pytest.approx(ref * math.hypot(vx[k], vz[k]) / sp,

@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""The model-improvement loop on the excavator's field digs (issue 6), with
+the 1 m dig held out of everything:
+
+1. the soil (the deep-cut law: critical depth, no surcharge, unit mass held
+   at 1700 kg/m^3) is fitted on the statics of dig_surface and dig_2m only
+   (``hydrasim.soil.estimate.fit_fee_deep``) and written into the soil
+   circuit in memory;
+2. ``diagnose`` runs on dig_surface and dig_2m with the whole effect library
+   and scores its candidates on dig_1m;
+3. prints the rounds, the per-channel table, and the held-out dig's arm and
+   bucket pressures against the issue's goal (R >= 0.97, NRMSE <= 5 %); with
+   ``--plot DIR`` the residual plot of the held-out dig.
+
+``--free-air``: fit on boom_updown and arm_inout as well and hold out
+boom_bucket_combined as well (digs and free-air logs in one run; each log
+replays in the terrain its meta records).
+
+    python examples/diagnose_digs.py [--plot docs] [--free-air]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import hydrasim  # noqa: E402
+from hydrasim.diagnose import diagnose  # noqa: E402
+from hydrasim.diagnose import report  # noqa: E402
+from hydrasim.fielddata import read_log  # noqa: E402
+from hydrasim.soil import estimate as E  # noqa: E402
+from hydrasim.soil.dig import DigGeometry, Machine, from_log  # noqa: E402
+
+FIT, HOLD = ["dig_surface", "dig_2m"], ["dig_1m"]
+GOAL = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod")
+
+
+def soil_from_statics(circuit, logs) -> E.FEEFit:
+    """The deep-cut soil fitted on the logs' statics, written into circuit."""
+    machine = Machine.from_circuit(circuit)
+    geom = DigGeometry.concat([from_log(machine, lg) for lg in logs])
+    fit = E.fit_fee_deep(geom, surcharge=0.0, fixed={"gamma": 1700.0})
+    soil = circuit.component("soil")
+    for key, v in zip(("phi", "delta", "cohesion", "density"), fit.values):
+        soil.values[key] = float(v)
+    soil.values["critical_depth"] = fit.critical_depth
+    soil.values["surcharge"] = 0.0
+    return fit
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--circuit", default=str(ROOT / "circuits" / "excavator_20t_soil.yaml"))
+    ap.add_argument("--logs", default=str(ROOT / "data" / "excavator-field"))
+    ap.add_argument("--plot", help="folder for the held-out dig's residual plot")
+    ap.add_argument("--free-air", action="store_true",
+                    help="free-air logs too (fit boom_updown, arm_inout; hold out "
+                    "boom_bucket_combined)")
+    args = ap.parse_args(argv)
+    circuit = hydrasim.load_circuit(args.circuit)
+    logs = pathlib.Path(args.logs)
+    digs = [read_log(logs / f"{n}.csv") for n in FIT]
+    fit_logs = digs + ([read_log(logs / f"{n}.csv") for n in ("boom_updown", "arm_inout")]
+                       if args.free_air else [])
+    hold = [read_log(logs / f"{n}.csv") for n in HOLD +
+            (["boom_bucket_combined"] if args.free_air else [])]
+    t0 = time.perf_counter()
+    soil = soil_from_statics(circuit, digs)
+    v = soil.values
+    print(f"soil on the statics of {' and '.join(FIT)}: critical depth "
+          f"{soil.critical_depth:.3f} m, phi {math.degrees(v[0]):.1f} deg, delta "
+          f"{math.degrees(v[1]):.1f} deg, c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3; force "
+          f"RMS {soil.rms / 1e3:.1f} kN ({soil.seconds:.1f} s)\n")
+    d = diagnose(circuit, fit_logs, hold)
+    print(report.text(d))
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+    print("\nheld-out dig against the goal (R >= 0.97, NRMSE <= 5 %):")
+    for a, b in zip(d.before_holdout, d.after_holdout):
+        if a.channel in GOAL:
+            ok = "meets" if b.r >= 0.97 and b.nrmse <= 0.05 else "short of"
+            print(f"  {a.phase} {a.channel:18s} R {a.r:.3f} -> {b.r:.3f}, NRMSE "
+                  f"{100 * a.nrmse:.1f} -> {100 * b.nrmse:.1f} % ({ok} it)")
+    if args.plot:
+        for p in report.plots(d, circuit, hold[:1], args.plot, 1e-7):
+            print(f"wrote {p}")
+    return d
+
+
+if __name__ == "__main__":
+    main()
