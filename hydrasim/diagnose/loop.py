@@ -21,7 +21,9 @@ One round:
    one ringing period fits the ringing again), are probed on a coarse grid
    and a fine one (2.5 ms) around the lags the residual signatures show
    (cross-correlation of simulated and measured rates); the best point is
-   the probe and the fit's start (the global stage);
+   the probe and the fit's start (the global stage). A command's delay or
+   gain is simulated only on the logs where that command moves (is not
+   zero): elsewhere its replay is the base run's, exactly (:func:`_acts_on`);
 3. the best-ranked candidates are each **fitted** (their parameters plus the
    baseline's and the accepted effects', jointly; a one-parameter candidate
    from the best point of a scan across its bounds, :func:`_scan_start`) on
@@ -67,7 +69,7 @@ class Round:
     lags: dict[str, float]
     wall_evidence: float = 0.0                        # [s] residual, signatures, probes
     wall_fits: float = 0.0                            # [s] the candidates' fits
-    probes: int = 0                                   # simulated probes (all fit logs each)
+    probes: int = 0                                   # simulated probes
 
 
 @dataclass

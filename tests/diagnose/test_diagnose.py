@@ -181,3 +181,26 @@ def test_diagnose_adds_nothing_to_a_clean_open_centre_lift(tmp_path):
     fit, hold = logs_with(tmp_path, {}, OC, LINE_TRACES)
     d = diagnose(hydrasim.load_circuit(OC), [fit], [hold], workers=2)
     assert d.accepted == []
+
+
+def test_a_command_effect_is_not_simulated_where_its_command_does_not_act():
+    """The evidence skips a command's delay (gain) on a log where the command
+    is constant (zero): the replay there is the base run's, exactly. Checked
+    by simulating it anyway: the excavator's arm log with the boom command's
+    delay and gain, against the base run."""
+    from hydrasim.calibration.fit import ReplaySet
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import _acts_on
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    arm = read_log(ROOT / "data" / "excavator-field" / "arm_inout.csv")
+    boom = read_log(ROOT / "data" / "excavator-field" / "boom_updown.csv")
+    lib = {x.name: x for x in candidates(c, None)}
+    base = ReplaySet(c, [arm], [], None, None, 1e-5).runs([])[0][1]
+    for name, value in (("command_delay(boom.cmd)", 0.1), ("command_gain(boom.cmd)", 1.3)):
+        cand = lib[name]
+        assert not _acts_on(cand, arm) and _acts_on(cand, boom)
+        sim = ReplaySet(c, [arm], [p.refs for p in cand.params], None, None,
+                        1e-5).runs([value])[0][1]
+        for col, y in base.items():
+            np.testing.assert_array_equal(sim[col], y)
+    assert _acts_on(lib["command_delay(arm.cmd)"], arm)
