@@ -10,7 +10,7 @@ window begins 0.3 s early and those first 0.3 s are not scored (the
 measured channel is blanked there: missing samples count nowhere), which
 keeps the start transient out of the fit and of the metrics.
 
-    python examples/diagnose_mts.py [--data DIR] [--settle 0.3]
+    python examples/diagnose_mts.py [--data DIR] [--settle 0.3] [--no-sensor-lag]
 """
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ from hydrasim.calibration import fit_params  # noqa: E402
 from hydrasim.calibration.fit import ReplaySet  # noqa: E402
 from hydrasim.diagnose import diagnose  # noqa: E402
 from hydrasim.diagnose import report  # noqa: E402
+from hydrasim.diagnose.effects import candidates  # noqa: E402
 from hydrasim.fielddata import read_log  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data" / "mts-actuator"
@@ -52,6 +53,8 @@ def main(argv=None):
     ap.add_argument("--circuit", default=str(ROOT / "circuits" / "mts_actuator.yaml"))
     ap.add_argument("--settle", type=float, default=0.3, help="unscored lead-in [s] (0.3)")
     ap.add_argument("--length", type=float, default=3.0, help="scored window [s] (3)")
+    ap.add_argument("--no-sensor-lag", action="store_true",
+                    help="leave the reading's lag out of the library (the data are unfiltered)")
     args = ap.parse_args(argv)
     data = pathlib.Path(args.data)
     if not (data / "chirp_0A.csv").exists():
@@ -62,8 +65,13 @@ def main(argv=None):
     fit = [window(l0, s, args.length, args.settle) for s in (6.0, 26.0, 46.0)]
     hold = [window(l1, s, args.length, args.settle) for s in (16.0, 36.0)]
     baseline = fit_params(circuit, {"pid.kp": (20.0, 2000.0)})
+    effects = None
+    if args.no_sensor_lag:
+        # the data's README: "No filtering was applied" to the logged LVDT reading; an
+        # engineer who takes that at its word does not offer a lag of the reading
+        effects = sorted({c.effect for c in candidates(circuit)} - {"sensor_lag"})
     t0 = time.perf_counter()
-    d = diagnose(circuit, fit, hold, baseline=baseline, rtol=1e-6)
+    d = diagnose(circuit, fit, hold, baseline=baseline, rtol=1e-6, effects=effects)
     print(report.text(d))
     for p, v, (a, b) in zip(d.params, d.values, d.ci95):
         print(f"  {p.key} = {v:.5g} [{a:.5g} .. {b:.5g}] {p.unit}")

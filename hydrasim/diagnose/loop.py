@@ -38,7 +38,12 @@ One round:
    the excavator, where one effect acts on one of three cylinders seen by
    14 channels, a real effect gains 5-10 %) and its fitted value differs
    significantly from "off" (the 95 % interval excludes it); otherwise the
-   loop stops.
+   loop stops;
+5. the backward step: an accepted effect whose final interval (after the
+   later effects' joint refits) includes "off" is refitted out, and goes if
+   the holdout cost rises by less than ``min_gain`` without it (the mirror
+   of the adding rule); one the holdout still needs stays and is reported
+   (:attr:`Diagnosis.faded`).
 """
 from __future__ import annotations
 
@@ -87,10 +92,26 @@ class Diagnosis:
     wall: float = 0.0
     start_params: list = field(default_factory=list)    # the (calibrated) baseline
     start_values: np.ndarray = None
+    dropped: list = field(default_factory=list)   # (effect, holdout cost change without it)
 
     @property
     def accepted(self) -> list[str]:
         return [c.name for c in self.effects]
+
+    @property
+    def faded(self) -> list[str]:
+        """Accepted effects whose final 95 % interval (after the later effects'
+        joint refits) includes their "off" value: significant when added, no
+        longer with the others in (on the MTS rig the round-1 viscous
+        friction, 28 kN s/m, ends at 2 N s/m [0.001 .. 4600] once the force
+        scale and the sensor lag are in)."""
+        out, k = [], len(self.start_params)
+        for c in self.effects:
+            n = len(c.params)
+            if any(a <= off <= b for (a, b), off in zip(self.ci95[k:k + n], c.off)):
+                out.append(c.name)
+            k += n
+        return out
 
 
 #: effects probed on a grid from 0 to this value (their cost is multimodal)
@@ -266,6 +287,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
         gridded: set[str] = set()         # command delays already probed on the coarse grid
+        dropped: list[tuple[str, float]] = []
         while len(accepted) < max_effects:
             t_round = time.perf_counter()
             sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
@@ -399,13 +421,38 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             values, ci = cal.values, cal.ci95
             cost_fit = cal.cost
             cost_hold = cal.holdout_cost_after if holdout else math.nan
+        while holdout and accepted:
+            # the backward step: an effect that the later ones made insignificant
+            # (its final interval includes "off") is refitted out; it goes if the
+            # holdout loses less without it than an added effect must gain
+            k0, spans = len(start_params), []
+            for a in accepted:
+                spans.append((k0, k0 + len(a.params)))
+                k0 += len(a.params)
+            faded = [j for j, (a, (i0, i1)) in enumerate(zip(accepted, spans))
+                     if any(lo <= off <= hi for (lo, hi), off in zip(ci[i0:i1], a.off))]
+            if not faded:
+                break
+            j = faded[0]
+            i0, i1 = spans[j]
+            ps = params[:i0] + params[i1:]
+            cal = calibrate(circuit, fit_logs, ps, channels=channels, workers=workers, rtol=rtol,
+                            holdout=holdout, coarse=coarse, report_start=False)
+            change = cal.holdout_cost_after / cost_hold - 1.0
+            if change > min_gain:
+                break                         # the holdout needs it: it stays (reported)
+            dropped.append((accepted[j].name, change))
+            del accepted[j]
+            params = [_with_nominal(p, v) for p, v in zip(ps, cal.values)]
+            values, ci = cal.values, cal.ci95
+            cost_fit, cost_hold = cal.cost, cal.holdout_cost_after
         after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
         after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
     finally:
         if pool:
             pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
-                     after_hold, time.perf_counter() - t0, start_params, start_values)
+                     after_hold, time.perf_counter() - t0, start_params, start_values, dropped)
 
 
 def _base_runs(circuit, logs, params, values, channels, rtol):

@@ -35,7 +35,13 @@ def text(d: Diagnosis) -> str:
         out.append(f"  ({r.wall_evidence:.1f} s for the evidence, {r.wall_fits:.1f} s for "
                    "the fits)")
     out.append("")
+    for name, change in d.dropped:
+        out.append(f"backward step: {name} no longer significant with the later effects; "
+                   f"refitted without it the holdout changes {100 * change:+.1f} %: dropped")
     out.append("effects added: " + (", ".join(d.accepted) or "none"))
+    if d.faded:
+        out.append("  no longer significant with the later effects in (final 95 % interval "
+                   "includes 'off'): " + ", ".join(d.faded))
     out.append("")
     out.append(table(d))
     return "\n".join(out)
@@ -97,7 +103,9 @@ def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs) -> str:
     md = [f"# diagnose: {os.path.basename(circuit_path)}", "",
           f"- fit logs: {', '.join(lg.name for lg in logs)}",
           f"- holdout logs: {', '.join(lg.name for lg in holdout) or 'none (AIC on the fit logs)'}",
-          f"- effects added: {', '.join(d.accepted) or 'none'}; {d.wall:.1f} s", "",
+          f"- effects added: {', '.join(d.accepted) or 'none'}; {d.wall:.1f} s"
+          + (f" (no longer significant with the later ones in: {', '.join(d.faded)})"
+             if d.faded else ""), "",
           "## Rounds", "", "```", text(d), "```", "", "## Fitted parameters", "",
           "| parameter | value | 95 % interval | unit |", "|---|---|---|---|"]
     for p, v, (a, b) in zip(d.params, d.values, d.ci95):

@@ -154,6 +154,24 @@ def test_a_fit_pressed_against_its_bound_is_flagged():
     assert _at_bound(gain, 1.0) == "" and _at_bound(gain, 2.0) == "upper"
 
 
+def test_an_effect_whose_interval_comes_to_include_off_is_reported():
+    """An effect accepted in an early round whose final interval (after the
+    later effects' joint refit) includes its "off" value is listed as no
+    longer significant; one that stays clear of it is not."""
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import Diagnosis
+    from hydrasim.diagnose.report import text
+    lib = {x.name: x for x in candidates(hydrasim.load_circuit(CIRCUIT))}
+    visc, coul = lib["viscous_friction(cyl)"], lib["coulomb_friction(cyl)"]
+    params = visc.params + coul.params
+    d = Diagnosis(params, np.array([2.0, 1500.0]), np.array([[-1.0, 4600.0], [1400.0, 1600.0]]),
+                  [visc, coul], [], start_params=[], start_values=np.array([]))
+    assert d.faded == ["viscous_friction(cyl)"]
+    assert "no longer significant" in text(d) and "viscous_friction(cyl)" in text(d)
+    d.ci95[0] = [1.0, 4.0]
+    assert d.faded == []
+
+
 # the open-centre lift (one section with the 20 t excavator's boom curves, a supply gauge)
 OC = ROOT / "tests" / "diagnose" / "oc_lift.yaml"
 OC_CASES = {   # effect: (truth, winner, true value, ranked first by the evidence)
