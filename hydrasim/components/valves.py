@@ -265,6 +265,7 @@ class ServoValve(Component):
         A_PA = w max(x - o_PA, 0),  A_BT = w max(x - o_BT, 0)
         A_PB = w max(-x - o_PB, 0), A_AT = w max(-x - o_AT, 0)   (+ leakage_area)
         Q_ij = orifice(Cd A_ij, p_i - p_j)
+        Q_AT += G_leak (p_A - p_T),   Q_BT += G_leak (p_B - p_T)
         Q_A = Q_PA - Q_AT,  Q_B = Q_PB - Q_BT   (out of the valve into A, B)
 
     Outputs: ``q_A``, ``q_B`` (into the load ports), ``q_P`` (drawn from P),
@@ -378,8 +379,9 @@ def open_centre_kernel(t, y, yp, res, w, P, I):
         # the load check opens over load_check (Pa) of forward pressure drop
         q_pa *= smooth_clip((p_p - p_a) / load_check, 0.0, 1.0, 0.05)
         q_pb *= smooth_clip((p_p - p_b) / load_check, 0.0, 1.0, 0.05)
-    q_at = orifice_flow(cd * a_at, rho, p_a - p_t, p_tr)
-    q_bt = orifice_flow(cd * a_bt, rho, p_b - p_t, p_tr)
+    g_leak = P[k0 + 6 * n]
+    q_at = orifice_flow(cd * a_at, rho, p_a - p_t, p_tr) + g_leak * (p_a - p_t)
+    q_bt = orifice_flow(cd * a_bt, rho, p_b - p_t, p_tr) + g_leak * (p_b - p_t)
     q_by = orifice_flow(cd * a_by, rho, w[pCI] - w[pCO], p_tr)
     w[pP + 1] -= q_pa + q_pb
     w[pT + 1] += q_at + q_bt
@@ -420,7 +422,10 @@ class OpenCentreValve(Component):
     ``discharge_coefficient`` (0.7), ``transition_pressure``;
     ``metering_gain`` and ``bypass_gain`` (1): scales on the P-A, P-B, A-T,
     B-T tables and on the bypass table (a section whose edges or bypass are
-    cut larger or smaller than its datasheet's curves).
+    cut larger or smaller than its datasheet's curves); ``leakage``
+    [m^3/(s Pa)] (0): laminar leakage through the spool's clearance from each
+    work port to T, in every position (drains a held load's trapped oil and
+    damps its ringing).
     Equations::
 
         x_ref = clip(cmd, -1, 1) x_max
@@ -430,6 +435,7 @@ class OpenCentreValve(Component):
         signed tables:   A_ij = area_ij(x) for every edge and the bypass
         A_ij <- metering_gain A_ij,   A_bypass <- bypass_gain A_bypass
         Q_ij = orifice(Cd A_ij, p_i - p_j)
+        Q_AT += G_leak (p_A - p_T),   Q_BT += G_leak (p_B - p_T)
         load check: Q_P* *= clip((p_P - p_*) / load_check_pressure, 0, 1)
 
     Outputs: ``q_A``, ``q_B`` (into work ports), ``q_P``, ``q_T``, ``q_bypass`` [m^3/s].
@@ -460,6 +466,8 @@ class OpenCentreValve(Component):
               Param("discharge_coefficient", "1", 0.7, "discharge coefficient Cd", "positive"),
               Param("metering_gain", "1", 1.0, "scale on the four metering tables", "positive"),
               Param("bypass_gain", "1", 1.0, "scale on the bypass table", "positive"),
+              Param("leakage", "m^3/s/Pa", 0.0, "laminar spool leakage A-T and B-T",
+                    "nonnegative"),
               P_TR)
     states = (State("x", "m", "diff", 1e-3, "spool position"),
               State("v", "m/s", "diff", 1e-1, "spool velocity"))
@@ -493,4 +501,4 @@ class OpenCentreValve(Component):
         for k in self.TABLES:
             gain = self["bypass_gain"] if k == "area_bypass" else self["metering_gain"]
             out += list(gain * np.asarray(self[k], float))
-        return out
+        return out + [self["leakage"]]

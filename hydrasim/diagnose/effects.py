@@ -20,6 +20,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
 | valve_metering | each open-centre valve | ``metering_gain`` [1] (scale on the metering areas) |
 | valve_bypass | each open-centre valve | ``bypass_gain`` [1] (scale on the bypass area) |
+| valve_leakage | each open-centre valve | ``leakage`` [m^3/(s Pa)] (spool clearance, A/B to T) |
 | spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
 | relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
@@ -207,6 +208,12 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 out.append(Candidate(effect, name, [_fp(circuit, [f"{name}.{p}"],
                                                         min(0.2, g), max(5.0, g), g)],
                                      [g], [0.9 * g], physics))
+            # 1 L/min from a work port at 10 MPa
+            k = 1.0 / 60e3 / 1e7
+            out.append(_offered(circuit, "valve_leakage", name, [f"{name}.leakage"],
+                                c["leakage"], k, 1e-3 * k, 100 * k,
+                                "spool clearance leakage from the work ports to tank: a held "
+                                "load's trapped pressure drains, and its ringing is damped"))
             tau = c["time_constant"]
             out.append(Candidate("spool_lag", name, [_fp(
                 circuit, [f"{name}.time_constant"], max(tau, 1e-3), max(20 * tau, 0.5),

@@ -245,3 +245,37 @@ def test_open_centre_metering_and_bypass_gains_scale_the_flow_areas():
         gain = bg if cmd == 0 else mg
         dp = r["vol.p"][-1] - 0.1e6
         assert dp == pytest.approx(rho / 2 * (q / (cd * gain * area)) ** 2, rel=1e-3)
+
+
+def test_open_centre_spool_leakage_is_laminar_from_the_work_ports_to_tank():
+    """Spool centred (every metering edge closed): 1 L/min pushed into A can
+    only leave through the spool clearance, so p_A - p_T = Q / G_leak, and B
+    at tank pressure leaks nothing."""
+    g = 1e-11
+    r = run(f"""
+        simulation: {{t_end: 0.5 s, output_step: 1 ms}}
+        components:
+          tank: {{type: tank, pressure: 0.1 MPa}}
+          src: {{type: flow_source, flow: 1 L/min}}
+          va: {{type: volume, volume: 0.1 L}}
+          sec:
+            type: open_centre_valve
+            spool_stroke: 5 mm
+            time_constant: 20 ms
+            stroke: [0, 1 mm, 2 mm, 5 mm]
+            area_PA: [0, 0, 5 mm^2, 20 mm^2]
+            area_PB: [0, 0, 5 mm^2, 20 mm^2]
+            area_AT: [0, 0, 6 mm^2, 25 mm^2]
+            area_BT: [0, 0, 6 mm^2, 25 mm^2]
+            area_bypass: [30 mm^2, 25 mm^2, 10 mm^2, 0]
+            leakage: {g}
+          cmd: {{type: constant, value: 0}}
+        connections:
+          - [src.port, va.port, sec.A]
+          - [sec.P, sec.CI, sec.CO, sec.T, sec.B, tank.port]
+          - [cmd.out, sec.cmd]
+    """)
+    q = 1e-3 / 60
+    assert r["va.p"][-1] - 0.1e6 == pytest.approx(q / g, rel=1e-6)
+    assert r["sec.q_A"][-1] == pytest.approx(-q, rel=1e-6)
+    assert abs(r["sec.q_B"][-1]) < 1e-12

@@ -179,6 +179,8 @@ OC_CASES = {   # effect: (truth, winner, true value, ranked first by the evidenc
     # a smaller metering area slows the cap pressure's rise like a sensor lag: the
     # evidence ranks sensor_lag(cyl.p_cap) first (0.75 against 0.46), the fits decide
     "valve_metering": ({"section.metering_gain": 0.7}, "valve_metering(section)", 0.7, False),
+    # spool clearance leakage A/B -> T: 3e-12 m^3/(s Pa) is 1.8 L/min at 10 MPa
+    "valve_leakage": ({"section.leakage": 3e-12}, "valve_leakage(section)", 3e-12, True),
 }
 
 
