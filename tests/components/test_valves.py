@@ -152,13 +152,8 @@ def test_servo_valve_metering_flow_with_overlap():
     assert r["valve.q_T"][-1] == pytest.approx(q, rel=1e-4)
 
 
-def open_centre(cmd, load_orifice=True):
-    return f"""
-        simulation: {{t_end: 0.5 s, output_step: 1 ms}}
-        components:
-          tank: {{type: tank, pressure: 0.1 MPa}}
-          src: {{type: flow_source, flow: 60 L/min}}
-          vol: {{type: volume, volume: 0.5 L}}
+#: the test section (its lines inside ``components:``)
+SECTION = """
           sec:
             type: open_centre_valve
             spool_stroke: 5 mm
@@ -169,7 +164,16 @@ def open_centre(cmd, load_orifice=True):
             area_PB: [0, 0, 5 mm^2, 20 mm^2]
             area_AT: [0, 0, 6 mm^2, 25 mm^2]
             area_BT: [0, 0, 6 mm^2, 25 mm^2]
-            area_bypass: [30 mm^2, 25 mm^2, 10 mm^2, 0]
+            area_bypass: [30 mm^2, 25 mm^2, 10 mm^2, 0]"""
+
+
+def open_centre(cmd, load_orifice=True):
+    return f"""
+        simulation: {{t_end: 0.5 s, output_step: 1 ms}}
+        components:
+          tank: {{type: tank, pressure: 0.1 MPa}}
+          src: {{type: flow_source, flow: 60 L/min}}
+          vol: {{type: volume, volume: 0.5 L}}{SECTION}
           va: {{type: volume, volume: 0.1 L}}
           vb: {{type: volume, volume: 0.1 L}}
           load: {{type: orifice, area: 10 mm^2, discharge_coefficient: 0.7}}
@@ -257,17 +261,7 @@ def test_open_centre_spool_leakage_is_laminar_from_the_work_ports_to_tank():
         components:
           tank: {{type: tank, pressure: 0.1 MPa}}
           src: {{type: flow_source, flow: 1 L/min}}
-          va: {{type: volume, volume: 0.1 L}}
-          sec:
-            type: open_centre_valve
-            spool_stroke: 5 mm
-            time_constant: 20 ms
-            stroke: [0, 1 mm, 2 mm, 5 mm]
-            area_PA: [0, 0, 5 mm^2, 20 mm^2]
-            area_PB: [0, 0, 5 mm^2, 20 mm^2]
-            area_AT: [0, 0, 6 mm^2, 25 mm^2]
-            area_BT: [0, 0, 6 mm^2, 25 mm^2]
-            area_bypass: [30 mm^2, 25 mm^2, 10 mm^2, 0]
+          va: {{type: volume, volume: 0.1 L}}{SECTION}
             leakage: {g}
           cmd: {{type: constant, value: 0}}
         connections:
