@@ -284,7 +284,7 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
     rs.set_rtol(rtol)
     lo = np.array([p.u_bounds()[0] for p in params])
     hi = np.array([p.u_bounds()[1] for p in params])
-    state = {"n": None, "u": None, "r": None, "at": None, "short": 0, "moved": None}
+    state = {"n": None, "u": None, "r": None, "at": None, "short": 0}
 
     def checked(r):
         if r is None:
@@ -336,12 +336,12 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
                 [local(j) for j in jobs]
             J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
         # scipy evaluates the Jacobian at every accepted point: the step since the last
-        short = state["at"] is not None and np.max(np.abs(u - state["at"])) < h
-        state["moved"] = None if state["at"] is None else u - state["at"]
+        moved = None if state["at"] is None else np.abs(u - state["at"])
+        short = moved is not None and np.max(moved) < h
         state["short"] = state["short"] + 1 if short else 0
         state["at"], state["r_at"], state["J"] = u, r0, J
-        if state["short"] >= 2 or (not secant and state["moved"] is not None and
-                                   np.all(np.abs(state["moved"]) < STOP_SD * _sd_u(J, r0))):
+        if state["short"] >= 2 or (not secant and moved is not None and
+                                   np.all(moved < STOP_SD * _uncertainty(J, r0)[1])):
             raise _Resolved(u, r0, J)
         return J
 
@@ -357,12 +357,6 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
 #: parameter's standard error: on the excavator a valve-gain fit otherwise took
 #: six more runs of every log to move 0.2 % inside its +-10 % interval
 STOP_SD = 0.1
-
-
-def _sd_u(J, r) -> np.ndarray:
-    """Standard errors in the scaled coordinates from the Jacobian, as the
-    fit reports them (:func:`_uncertainty`)."""
-    return _uncertainty(J, r)[1]
 
 
 class _Resolved(Exception):

@@ -265,7 +265,6 @@ class ServoValve(Component):
         A_PA = w max(x - o_PA, 0),  A_BT = w max(x - o_BT, 0)
         A_PB = w max(-x - o_PB, 0), A_AT = w max(-x - o_AT, 0)   (+ leakage_area)
         Q_ij = orifice(Cd A_ij, p_i - p_j)
-        Q_AT += G_leak (p_A - p_T),   Q_BT += G_leak (p_B - p_T)
         Q_A = Q_PA - Q_AT,  Q_B = Q_PB - Q_BT   (out of the valve into A, B)
 
     Outputs: ``q_A``, ``q_B`` (into the load ports), ``q_P`` (drawn from P),

@@ -105,13 +105,20 @@ class Diagnosis:
         longer with the others in (on the MTS rig the round-1 viscous
         friction, 28 kN s/m, ends at 2 N s/m [0.001 .. 4600] once the force
         scale and the sensor lag are in)."""
-        out, k = [], len(self.start_params)
-        for c in self.effects:
-            n = len(c.params)
-            if any(a <= off <= b for (a, b), off in zip(self.ci95[k:k + n], c.off)):
-                out.append(c.name)
-            k += n
-        return out
+        return [self.effects[j].name for j in
+                _faded(self.effects, self.ci95, len(self.start_params))]
+
+
+def _faded(effects, ci95, k0: int) -> list[int]:
+    """Indices of the effects (their parameters in order from position k0 of
+    the fitted vector) whose 95 % interval includes their "off" value."""
+    out = []
+    for j, c in enumerate(effects):
+        n = len(c.params)
+        if any(a <= off <= b for (a, b), off in zip(ci95[k0:k0 + n], c.off)):
+            out.append(j)
+        k0 += n
+    return out
 
 
 #: effects probed on a grid from 0 to this value (their cost is multimodal)
@@ -425,17 +432,12 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             # the backward step: an effect that the later ones made insignificant
             # (its final interval includes "off") is refitted out; it goes if the
             # holdout loses less without it than an added effect must gain
-            k0, spans = len(start_params), []
-            for a in accepted:
-                spans.append((k0, k0 + len(a.params)))
-                k0 += len(a.params)
-            faded = [j for j, (a, (i0, i1)) in enumerate(zip(accepted, spans))
-                     if any(lo <= off <= hi for (lo, hi), off in zip(ci[i0:i1], a.off))]
+            faded = _faded(accepted, ci, len(start_params))
             if not faded:
                 break
             j = faded[0]
-            i0, i1 = spans[j]
-            ps = params[:i0] + params[i1:]
+            i0 = len(start_params) + sum(len(a.params) for a in accepted[:j])
+            ps = params[:i0] + params[i0 + len(accepted[j].params):]
             cal = calibrate(circuit, fit_logs, ps, channels=channels, workers=workers, rtol=rtol,
                             holdout=holdout, coarse=coarse, report_start=False)
             change = cal.holdout_cost_after / cost_hold - 1.0
@@ -445,7 +447,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             del accepted[j]
             params = [_with_nominal(p, v) for p, v in zip(ps, cal.values)]
             values, ci = cal.values, cal.ci95
-            cost_fit, cost_hold = cal.cost, cal.holdout_cost_after
+            cost_hold = cal.holdout_cost_after
         after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
         after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
     finally:
