@@ -43,7 +43,7 @@ One round:
    later effects' joint refits) includes "off" is refitted out, and goes if
    the holdout cost rises by less than ``min_gain`` without it (the mirror
    of the adding rule); one the holdout still needs stays and is reported
-   (:attr:`Diagnosis.faded`).
+   (:attr:`Diagnosis.faded`), and the next faded one is tried.
 """
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ import numpy as np
 from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate, residual_pair
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
-from hydrasim.diagnose.signature import signature, strongest
+from hydrasim.diagnose.signature import dead_stops, is_position, signature, strongest
 from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import Log
 
@@ -75,6 +75,7 @@ class Round:
     wall_evidence: float = 0.0                        # [s] residual, signatures, probes
     wall_fits: float = 0.0                            # [s] the candidates' fits
     probes: int = 0                                   # simulated probes
+    stops: dict[str, tuple[int, int]] = field(default_factory=dict)   # dead stops: log, model
 
 
 @dataclass
@@ -297,7 +298,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         dropped: list[tuple[str, float]] = []
         while len(accepted) < max_effects:
             t_round = time.perf_counter()
-            sigs, lags = _signatures(circuit, fit_logs, params, values, channels, rtol)
+            sigs, lags, stops = _signatures(circuit, fit_logs, params, values, channels, rtol)
             # probes and their reference run at the circuit's own tolerance (an effect's
             # change is far above that solver error); fits run at rtol
             bases = _base_runs(circuit, fit_logs, params, values, channels, probe_rtol)
@@ -417,7 +418,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
                 {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
                 best[0].name if best else None, sigs, lags, t_fits - t_round,
-                time.perf_counter() - t_fits, len(jobs)))
+                time.perf_counter() - t_fits, len(jobs), stops))
             if best is None:
                 break
             c, entry = best
@@ -428,26 +429,13 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             values, ci = cal.values, cal.ci95
             cost_fit = cal.cost
             cost_hold = cal.holdout_cost_after if holdout else math.nan
-        while holdout and accepted:
-            # the backward step: an effect that the later ones made insignificant
-            # (its final interval includes "off") is refitted out; it goes if the
-            # holdout loses less without it than an added effect must gain
-            faded = _faded(accepted, ci, len(start_params))
-            if not faded:
-                break
-            j = faded[0]
-            i0 = len(start_params) + sum(len(a.params) for a in accepted[:j])
-            ps = params[:i0] + params[i0 + len(accepted[j].params):]
-            cal = calibrate(circuit, fit_logs, ps, channels=channels, workers=workers, rtol=rtol,
-                            holdout=holdout, coarse=coarse, report_start=False)
-            change = cal.holdout_cost_after / cost_hold - 1.0
-            if change > min_gain:
-                break                         # the holdout needs it: it stays (reported)
-            dropped.append((accepted[j].name, change))
-            del accepted[j]
-            params = [_with_nominal(p, v) for p, v in zip(ps, cal.values)]
-            values, ci = cal.values, cal.ci95
-            cost_hold = cal.holdout_cost_after
+        if holdout and accepted:
+            def refit(ps):
+                return calibrate(circuit, fit_logs, ps, channels=channels, workers=workers,
+                                 rtol=rtol, holdout=holdout, coarse=coarse, report_start=False)
+            accepted, params, values, ci, cost_hold, gone = _backward(
+                accepted, params, values, ci, cost_hold, len(start_params), refit, min_gain)
+            dropped.extend(gone)
         after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
         after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
     finally:
@@ -455,6 +443,33 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped)
+
+
+def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain):
+    """The backward step: each accepted effect whose interval includes "off"
+    (after the later effects' joint refits) is refitted out (``refit(params)``
+    returns a :class:`Calibration` with its holdout cost) and goes if the
+    holdout cost rises by less than ``min_gain`` without it; one the holdout
+    still needs stays, and the next faded one is tried. Returns (accepted,
+    params, values, ci, holdout cost, [(dropped name, holdout change)])."""
+    accepted, dropped, needed = list(accepted), [], set()
+    while True:
+        faded = [j for j in _faded(accepted, ci, k0) if accepted[j].name not in needed]
+        if not faded:
+            return accepted, params, values, ci, cost_hold, dropped
+        j = faded[0]
+        i0 = k0 + sum(len(a.params) for a in accepted[:j])
+        ps = params[:i0] + params[i0 + len(accepted[j].params):]
+        cal = refit(ps)
+        change = cal.holdout_cost_after / cost_hold - 1.0
+        if change > min_gain:
+            needed.add(accepted[j].name)      # the holdout needs it: it stays (reported)
+            continue
+        dropped.append((accepted[j].name, change))
+        del accepted[j]
+        params = [_with_nominal(p, v) for p, v in zip(ps, cal.values)]
+        values, ci = cal.values, cal.ci95
+        cost_hold = cal.holdout_cost_after
 
 
 def _base_runs(circuit, logs, params, values, channels, rtol):
@@ -515,15 +530,17 @@ def _metrics_of(circuit, logs, params, values, channels, rtol):
 
 def _signatures(circuit, logs, params, values, channels, rtol):
     """Strongest correlations and best lag of each channel's residual on the
-    first fit log."""
+    first fit log, and the dead stops (log, model) of its position channels."""
     rp, sim = ReplaySet(circuit, logs[:1], [p.refs for p in params], channels, None,
                         rtol).runs(values)[0]
     result = rp.last_result
     commands = {col: rp.log.column(col) for col in rp.drive}
-    sigs, lags = {}, {}
+    sigs, lags, stops = {}, {}, {}
     for col, y in sim.items():
         meas = rp.measured[col]
         sig = signature(rp.t, y - meas, meas, y, result, commands)
         sigs[col] = strongest(sig)
         lags[col] = sig["lag [s]"]
-    return sigs, lags
+        if is_position(col):
+            stops[col] = (dead_stops(rp.t, meas), dead_stops(rp.t, y))
+    return sigs, lags, stops

@@ -20,6 +20,10 @@ def text(d: Diagnosis) -> str:
         sig = "; ".join(f"{col}: " + ", ".join(f"{n} {v:+.2f}" for n, v in r.signatures[col])
                         for col in list(r.signatures)[:3])
         out.append(f"  residual correlates with: {sig}")
+        stuck = [f"{col} {a} / {b}" for col, (a, b) in r.stops.items() if a > b]
+        if stuck:
+            out.append("  dead stops after moving, log / model (static friction stops a "
+                       "motion dead, a viscous loss never): " + ", ".join(stuck))
         for f in r.fitted:
             vals = ", ".join(f"{v:.4g} [{a:.4g} .. {b:.4g}] {u}" for v, (a, b), u in
                              zip(f["values"], f["ci95"], f["units"]))

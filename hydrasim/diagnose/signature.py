@@ -14,6 +14,12 @@ and the lag at which the simulated and measured traces agree best
 (transport delay, sensor lag: positive when the measurement is late) and the
 fraction of the residual's power above 2 Hz (ringing the model has and the
 machine has not, or the reverse).
+
+And, on the position channels (cylinder lengths, joint angles), the **dead
+stops** of the measurement and of the simulation (:func:`dead_stops`): a
+motion that stops dead after moving is what static (Coulomb) friction does
+and a viscous loss does not (the excavator's logs stop dead after every
+command; the frictionless model rings on).
 """
 from __future__ import annotations
 
@@ -69,6 +75,41 @@ def signature(t, residual, meas, sim, result, commands: dict[str, np.ndarray]) -
     f = np.fft.rfftfreq(len(e), float(np.median(np.diff(t))))
     out["power above 2 Hz"] = float(spec[f > 2.0].sum() / spec.sum()) if spec.sum() > 0 else 0.0
     return out
+
+
+#: a dead stop: still within STILL_SHARE of the trace's range for STILL_TIME [s]
+#: right after moving by more than 10 x that within the MOVE_TIME [s] before
+STILL_SHARE, STILL_TIME, MOVE_TIME = 5e-5, 0.3, 0.5
+
+
+def dead_stops(t, x) -> int:
+    """Number of times the trace ``x(t)`` comes to a dead stop after moving:
+    a window of STILL_TIME in which it stays within STILL_SHARE of its
+    range, where the MOVE_TIME before it spans more than ten times that."""
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    ok = np.isfinite(x)
+    if ok.sum() < 3 or np.ptp(x[ok]) <= 0:
+        return 0
+    t, x = t[ok], x[ok]
+    tol = STILL_SHARE * float(np.ptp(x))
+    dt = float(np.median(np.diff(t)))
+    n_still, n_move = max(int(round(STILL_TIME / dt)), 2), max(int(round(MOVE_TIME / dt)), 2)
+    count, k = 0, n_move
+    while k + n_still <= len(x):
+        if np.ptp(x[k:k + n_still]) <= tol and np.ptp(x[k - n_move:k + 1]) > 10 * tol:
+            count += 1
+            k += n_still
+            while k < len(x) and abs(x[k] - x[k - 1]) <= tol:     # ride out the stop
+                k += 1
+            k += n_move
+        else:
+            k += 1
+    return count
+
+
+def is_position(channel: str) -> bool:
+    """A cylinder length / position or a joint angle channel."""
+    return channel.endswith((".length", ".x", ".angle", ".position"))
 
 
 def strongest(sig: dict[str, float], n: int = 3) -> list[tuple[str, float]]:

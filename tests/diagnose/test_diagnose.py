@@ -172,6 +172,35 @@ def test_an_effect_whose_interval_comes_to_include_off_is_reported():
     assert d.faded == []
 
 
+def test_the_backward_step_tries_every_faded_effect():
+    """Two accepted effects whose final intervals include "off": the first is
+    still needed by the holdout (refitted out, its cost rises 10 %), so it
+    stays and the second is tried; that one costs 1 % and goes, with its
+    parameter, and the refit's values become the answer."""
+    from types import SimpleNamespace
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import _backward
+    lib = {x.name: x for x in candidates(hydrasim.load_circuit(CIRCUIT))}
+    visc, coul = lib["viscous_friction(cyl)"], lib["coulomb_friction(cyl)"]
+    params = visc.params + coul.params
+    ci = np.array([[-1.0, 4600.0], [-5.0, 1600.0]])            # both include off (0)
+    asked = []
+
+    def refit(ps):
+        asked.append([p.key for p in ps])
+        if ps[0].key == coul.params[0].key:                     # viscous left out
+            return SimpleNamespace(holdout_cost_after=1.10, values=np.array([1500.0]),
+                                   ci95=np.array([[1400.0, 1600.0]]))
+        return SimpleNamespace(holdout_cost_after=1.01, values=np.array([2.0]),
+                               ci95=np.array([[-1.0, 4600.0]]))
+    acc, ps, values, ci_out, cost, dropped = _backward(
+        [visc, coul], params, np.array([2.0, 800.0]), ci, 1.0, 0, refit, 0.03)
+    assert asked == [[coul.params[0].key], [visc.params[0].key]]
+    assert [a.name for a in acc] == ["viscous_friction(cyl)"]
+    assert [p.key for p in ps] == [visc.params[0].key] and values.tolist() == [2.0]
+    assert dropped == [("coulomb_friction(cyl)", pytest.approx(0.01))] and cost == 1.01
+
+
 # the open-centre lift (one section with the 20 t excavator's boom curves, a supply gauge)
 OC = ROOT / "tests" / "diagnose" / "oc_lift.yaml"
 OC_CASES = {   # effect: (truth, winner, true value, ranked first by the evidence)
