@@ -7,7 +7,8 @@ the 1 m dig held out of everything:
    (``hydrasim.soil.estimate.fit_fee_deep``) and written into the soil
    circuit in memory;
 2. ``diagnose`` runs on dig_surface and dig_2m with the whole effect library
-   and scores its candidates on dig_1m;
+   and scores its candidates on dig_1m;  ``--hold dig_surface`` / ``--hold
+   dig_2m`` hold out another dig instead (leave-one-dig-out);
 3. prints the rounds, the per-channel table, and the held-out dig's arm and
    bucket pressures against the issue's goal (R >= 0.97, NRMSE <= 5 %); with
    ``--plot DIR`` the residual plot of the held-out dig.
@@ -16,7 +17,7 @@ the 1 m dig held out of everything:
 boom_bucket_combined as well (digs and free-air logs in one run; each log
 replays in the terrain its meta records).
 
-    python examples/diagnose_digs.py [--plot docs] [--free-air]
+    python examples/diagnose_digs.py [--hold DIG] [--plot docs] [--free-air]
 """
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ from hydrasim.fielddata import read_log  # noqa: E402
 from hydrasim.soil import estimate as E  # noqa: E402
 from hydrasim.soil.dig import DigGeometry, Machine, from_log  # noqa: E402
 
-FIT, HOLD = ["dig_surface", "dig_2m"], ["dig_1m"]
+DIGS = ["dig_surface", "dig_1m", "dig_2m"]
 GOAL = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod")
 
 
@@ -58,12 +59,15 @@ def main(argv=None):
     ap.add_argument("--circuit", default=str(ROOT / "circuits" / "excavator_20t_soil.yaml"))
     ap.add_argument("--logs", default=str(ROOT / "data" / "excavator-field"))
     ap.add_argument("--plot", help="folder for the held-out dig's residual plot")
+    ap.add_argument("--hold", default="dig_1m", choices=DIGS,
+                    help="the dig held out of the soil fit and of diagnose (default dig_1m)")
     ap.add_argument("--free-air", action="store_true",
                     help="free-air logs too (fit boom_updown, arm_inout; hold out "
                     "boom_bucket_combined)")
     args = ap.parse_args(argv)
     circuit = hydrasim.load_circuit(args.circuit)
     logs = pathlib.Path(args.logs)
+    FIT, HOLD = [n for n in DIGS if n != args.hold], [args.hold]
     digs = [read_log(logs / f"{n}.csv") for n in FIT]
     fit_logs = digs + ([read_log(logs / f"{n}.csv") for n in ("boom_updown", "arm_inout")]
                        if args.free_air else [])
