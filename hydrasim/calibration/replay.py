@@ -80,6 +80,9 @@ class ParamRef:
                                 f"parameter {name!r}" + _hint(name, names))
         if comp.param(name).kind != "float":
             raise HydrasimError(f"parameter {text!r} is not a number that can be fitted")
+        fault = comp.fit_fault(name)
+        if fault:
+            raise HydrasimError(f"parameter {text!r}: {fault}")
         return ParamRef(owner, name)
 
     @property

@@ -188,6 +188,11 @@ class Component:
         """Cross-parameter checks (e.g. rod < bore); [(key, message)]."""
         return []
 
+    def fit_fault(self, name: str) -> str | None:
+        """Why parameter ``name`` cannot be fitted in place (it would change the
+        model's structure), or None."""
+        return None
+
     def __getitem__(self, key: str):
         return self.values[key]
 

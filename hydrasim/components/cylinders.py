@@ -6,7 +6,7 @@ import math
 from numba import njit
 
 from hydrasim.components.base import (HYDRAULIC, TRANSLATIONAL, Component, Output, Param, Port,
-                                      register)
+                                      State, register)
 from hydrasim.numerics import end_stop_force, smooth_pos
 
 
@@ -23,6 +23,23 @@ def friction_force(v, b, f_c, f_s, v_s, v_eps):
 
 
 @njit(cache=True)
+def lugre(v, z, b, f_c, f_s, v_s, sigma0, sigma1):
+    """LuGre friction: the bristle deflection's rate dz/dt [m/s] and the
+    friction force opposing v [N]::
+
+        g(v)  = F_c + (F_s - F_c) exp(-(v/v_s)^2)
+        dz/dt = v - sigma0 |v| z / g(v)
+        F     = sigma0 z + sigma1 dz/dt + b v
+
+    Sliding at a steady v, z = g(v) sign(v) / sigma0 and F = g(v) sign(v) + b v
+    (the Stribeck curve); at rest dz/dt = 0, so the bristles hold any force
+    below the breakaway F_s with a deflection F / sigma0 and nothing creeps."""
+    g = f_c + (f_s - f_c) * math.exp(-(v / v_s) ** 2)
+    zdot = v - sigma0 * abs(v) * z / g
+    return zdot, sigma0 * z + sigma1 * zdot + b * v
+
+
+@njit(cache=True)
 def cylinder_kernel(t, y, yp, res, w, P, I):
     na = I[0]
     nb = I[1]
@@ -31,6 +48,8 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     a_a, a_b, stroke, vd_a, vd_b, m_p, b, f_c, f_s, v_s, v_eps = (
         P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10])
     k_leak, k_stop, c_stop, p_amb, a_face, chambers = P[11], P[12], P[13], P[14], P[15], P[16]
+    sigma0, sigma1 = P[17], P[18]
+    s = I[3]
     x = w[m]
     v = w[m + 1]
     p_a = w[na]
@@ -46,7 +65,11 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
         w[na + 2] += vol_a
         w[nb + 2] += vol_b
     f_hyd = p_a * a_a - p_b * a_b - p_amb * a_face
-    f_fric = friction_force(v, b, f_c, f_s, v_s, v_eps)
+    if s >= 0:                               # the stick-slip law: own state z
+        zdot, f_fric = lugre(v, y[s], b, f_c, f_s, v_s, sigma0, sigma1)
+        res[s] = yp[s] - zdot
+    else:
+        f_fric = friction_force(v, b, f_c, f_s, v_s, v_eps)
     f_stop = end_stop_force(x, v, 0.0, stroke, k_stop, c_stop, eps_x)
     w[m + 2] += f_hyd - f_fric + f_stop
     w[m + 3] += m_p
@@ -69,15 +92,18 @@ class Cylinder(Component):
     Ports: ``A`` (cap-side chamber), ``B`` (rod-side chamber), hydraulic;
     ``rod`` (translational: position x = piston travel from fully retracted,
     positive extending).
-    States: none of its own. The chamber pressures are the pressures of
-    the nodes at A and B (the chamber volume is that node's capacitance);
-    x and v are the states of the rod node.
+    States: none of its own, except the bristle deflection ``z`` [m]
+    (differential) with the stick-slip law. The chamber pressures are the
+    pressures of the nodes at A and B (the chamber volume is that node's
+    capacitance); x and v are the states of the rod node.
     Parameters: ``bore`` D and ``rod_diameter`` d [m] (or ``area_A``,
     ``area_B`` [m^2]); ``stroke`` L [m]; ``dead_volume_A``, ``dead_volume_B``
     [m^3] (> 0); ``piston_mass`` [kg] (0); ``viscous_friction`` b
     [N s/m]; ``coulomb_friction`` F_c and ``static_friction`` F_s [N];
     ``stribeck_velocity`` v_s [m/s] (0.02); ``friction_smoothing`` v_eps
-    [m/s] (1e-3); ``leakage`` [m^3/(s Pa)]; ``end_stop_stiffness`` [N/m]
+    [m/s] (1e-3); ``bristle_stiffness`` sigma0 [N/m] (0: the smoothed law
+    below; > 0: the LuGre stick-slip law) and ``bristle_damping`` sigma1
+    [N s/m] (0); ``leakage`` [m^3/(s Pa)]; ``end_stop_stiffness`` [N/m]
     (1e9), ``end_stop_damping`` [N s/m] (1e6); ``ambient_pressure`` [Pa abs]
     on the rod's outer face (101325; 0 for a gauge-pressure model);
     ``x_init`` [m]; ``p_A_init``, ``p_B_init`` [Pa].
@@ -89,6 +115,13 @@ class Cylinder(Component):
         (node A then obeys  (V_A / beta_eff) dp_A/dt = sum Q_A, and likewise B)
         F = p_A A_A - p_B A_B - p_amb pi d^2/4 - F_fric(v) + F_stop(x, v)
         F_fric = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
+        (near v = 0 this is a damper of F_c / v_eps: a load below F_c creeps at
+        v = v_eps artanh(F / F_c); it does not stick)
+        with sigma0 > 0, LuGre's bristles instead (Canudas de Wit et al. 1995):
+        g(v) = F_c + (F_s - F_c) exp(-(v/v_s)^2),  dz/dt = v - sigma0 |v| z / g(v),
+        F_fric = sigma0 z + sigma1 dz/dt + b v
+        (sliding: the same Stribeck curve; at rest it holds up to F_s with a
+        presliding deflection z = F / sigma0 and no creep)
         F_stop = max(k_s d + c_s d/(d + eps) v_in, 0)   per stop (x < 0, x > L), pushing
                  only; d penetration, v_in speed into the stop (damped both ways)
 
@@ -115,6 +148,11 @@ class Cylinder(Component):
                     "nonnegative"),
               Param("stribeck_velocity", "m/s", 0.02, "Stribeck velocity", "positive"),
               Param("friction_smoothing", "m/s", 1e-3, "tanh width at zero speed", "positive"),
+              Param("bristle_stiffness", "N/m", 0.0, "LuGre presliding stiffness sigma0 "
+                    "(0: the smoothed Coulomb law; > 0: stick-slip, an own state)",
+                    "nonnegative"),
+              Param("bristle_damping", "N*s/m", 0.0, "LuGre bristle damping sigma1",
+                    "nonnegative"),
               Param("leakage", "m^3/s/Pa", 0.0, "internal leakage A-B", "nonnegative"),
               Param("end_stop_stiffness", "N/m", 1e9, "end-stop stiffness", "positive"),
               Param("end_stop_damping", "N*s/m", 1e6, "end-stop damping", "nonnegative"),
@@ -151,7 +189,28 @@ class Cylinder(Component):
         x0 = self["x_init"]
         if not math.isnan(x0) and not 0.0 <= x0 <= self["stroke"]:
             errs.append(("x_init", f"x_init {x0:g} m is outside the stroke 0..{self['stroke']:g} m"))
+        self.states = ()
+        if self["bristle_stiffness"] > 0:
+            g = self._breakaway()
+            if not g > 0:
+                errs.append(("bristle_stiffness", "the stick-slip law (bristle_stiffness > 0) "
+                             "needs a friction to hold: give coulomb_friction or "
+                             "static_friction > 0"))
+            else:
+                # own state: the bristle deflection, typically F_s / sigma0
+                self.states = (State("z", "m", "diff", g / self["bristle_stiffness"],
+                                     "LuGre bristle deflection"),)
         return errs
+
+    def _breakaway(self) -> float:
+        f_c = self["coulomb_friction"]
+        return max(f_c, f_c if math.isnan(self["static_friction"]) else self["static_friction"])
+
+    def fit_fault(self, name: str) -> str | None:
+        if name == "bristle_stiffness" and not self.states:
+            return ("the stick-slip law adds a state to the model: declare bristle_stiffness "
+                    "> 0 in the circuit to fit it (0 is the smoothed Coulomb law)")
+        return None
 
     def areas(self) -> tuple[float, float, float]:
         """(A_A, A_B, rod face area) [m^2]."""
@@ -183,4 +242,5 @@ class Cylinder(Component):
                 self["piston_mass"], self["viscous_friction"], f_c, f_s,
                 self["stribeck_velocity"], self["friction_smoothing"], self["leakage"],
                 self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
-                a_face, 1.0 if self["chamber_volumes"] else 0.0]
+                a_face, 1.0 if self["chamber_volumes"] else 0.0,
+                self["bristle_stiffness"], self["bristle_damping"]]

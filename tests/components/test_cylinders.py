@@ -111,3 +111,60 @@ def test_coulomb_friction_holds_below_breakaway():
     # ambient pressure on the rod face, so F_c tanh(v/eps) = 1000 N
     v_exp = 1e-4 * math.atanh(1000 / 1500)
     assert r["cyl.v"][-1] == pytest.approx(v_exp, rel=1e-4)
+
+
+PUSHED = """
+    simulation: {{t_end: {t_end} s, output_step: 1 ms}}
+    components:
+      tank: {{type: tank}}
+      cyl: {{type: cylinder, bore: 50 mm, rod_diameter: 30 mm, stroke: 1 m,
+            dead_volume_A: 0.05 L, dead_volume_B: 0.05 L, x_init: 0.5 m,
+            coulomb_friction: 1500, {friction}}}
+      pa: {{type: tank}}
+      f: {{type: force_source, force: {force}}}
+      load: {{type: mass, mass: 10 kg}}
+    connections:
+      - [cyl.A, pa.port]
+      - [cyl.B, tank.port]
+      - [cyl.rod, load.port, f.port]
+"""
+
+
+def test_the_stick_slip_law_holds_below_breakaway_without_creeping():
+    """The push of test_coulomb_friction_holds_below_breakaway with LuGre's
+    bristles (sigma0 1e7 N/m, sigma1 2 sqrt(sigma0 m)): the rod comes to rest
+    with the bristles deflected by F / sigma0 = 0.1 mm and stays there; the
+    smoothed law creeps on at 1e-4 artanh(2/3) m/s."""
+    r = run(PUSHED.format(t_end=0.5, force=1000, friction="bristle_stiffness: 1e7, "
+                          "bristle_damping: 2e4"))
+    assert r["cyl.force_friction"][-1] == pytest.approx(1000.0, rel=1e-6)
+    assert r["cyl.z"][-1] == pytest.approx(1000.0 / 1e7, rel=1e-6)     # F = sigma0 z at rest
+    # the rod moved by the bristles' deflection plus what slid while the step load
+    # took hold (LuGre's presliding is part elastic, part plastic): under 0.2 mm
+    assert 1e-4 < r["cyl.x"][-1] - 0.5 < 2e-4
+    k = r.t >= 0.25
+    assert np.ptp(r["cyl.x"][k]) < 1e-9 and np.max(np.abs(r["cyl.v"][k])) < 1e-8
+
+
+def test_the_stick_slip_law_slides_on_the_stribeck_curve():
+    """Above breakaway (2 kN against 1.5 kN, viscous 10 kN s/m) the rod slides
+    at the speed where F = F_c + b v: 0.05 m/s, as with the smoothed law."""
+    for friction in ("viscous_friction: 1e4, bristle_stiffness: 1e7",
+                     "viscous_friction: 1e4, friction_smoothing: 1e-5"):
+        r = run(PUSHED.format(t_end=0.5, force=2000, friction=friction))
+        assert r["cyl.v"][-1] == pytest.approx(0.05, rel=1e-4), friction
+        assert r["cyl.force_friction"][-1] == pytest.approx(2000.0, rel=1e-5)
+
+
+def test_the_stick_slip_law_needs_a_friction_and_is_fitted_only_where_declared():
+    from hydrasim.calibration.replay import ParamRef
+    from hydrasim.errors import HydrasimError
+    from tests.conftest import circuit
+    with pytest.raises(HydrasimError, match="needs a friction to hold"):
+        circuit(PUSHED.format(t_end=0.1, force=0, friction="bristle_stiffness: 1e7")
+                .replace("coulomb_friction: 1500, ", ""))
+    plain = circuit(PUSHED.format(t_end=0.1, force=0, friction="viscous_friction: 0"))
+    with pytest.raises(HydrasimError, match="declare bristle_stiffness > 0"):
+        ParamRef.parse("cyl.bristle_stiffness", plain)
+    lugre = circuit(PUSHED.format(t_end=0.1, force=0, friction="bristle_stiffness: 1e7"))
+    assert ParamRef.parse("cyl.bristle_stiffness", lugre).key == "cyl.bristle_stiffness"
