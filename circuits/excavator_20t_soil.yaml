@@ -105,20 +105,23 @@ components:
     arm_angle_init: -60 deg
     bucket_angle_init: -40 deg
   soil:
-    # Fitted on the three field digs by hydrasim.soil.estimate.fit_fee_deep
+    # Fitted on the three field digs by hydrasim.soil.estimate.fit_fee_rake
     # (examples/soil_estimation.py) with the unit mass held at a sandy loam's 1700 kg/m^3:
     # the deep-cut law (docs/soil.md): the wedge stops deepening below the critical depth,
-    # and the soil inside the bucket does not load the wedge (surcharge 0). Force RMS
-    # against the logs' statics 11.8 kN (the plain FEE's best: 23.7 kN). phi sits on the
-    # fit's lower bound (10 deg): the law still grows faster with depth than the digs.
+    # the soil inside the bucket does not load the wedge (surcharge 0), and the rake the
+    # soil sees is the tooth's inclination plus 20 deg (limited to 90 deg). Force RMS
+    # against the logs' statics 10.4 kN (without the rake offset 11.8 kN, phi then on its
+    # 10 deg bound; the plain FEE's best: 23.7 kN).
     # Literature sandy loam: phi 35 deg, delta 22 deg, c 5 kPa.
-    # (2026-12-13: phi 10, delta 24.5 deg, c 0, no critical depth, full surcharge.)
+    # (2026-12-14 morning: phi 10, delta 20.7 deg, c 21.6 kPa, d_c 0.987 m, no offset;
+    # 2026-12-13: phi 10, delta 24.5 deg, c 0, no critical depth, full surcharge.)
     type: fee_soil
-    phi: 10 deg
+    phi: 24.1 deg
     delta: 20.7 deg
-    cohesion: 21.6 kPa
-    critical_depth: 0.987 m
+    cohesion: 8.58 kPa
+    critical_depth: 0.980 m
     surcharge: 0
+    rake_offset: 20 deg
     density: 1700 kg/m^3
     width: 1.1 m
     capacity: 1.0 m^3

@@ -2,10 +2,10 @@
 """The model-improvement loop on the excavator's field digs (issue 6), with
 the 1 m dig held out of everything:
 
-1. the soil (the deep-cut law: critical depth, no surcharge, unit mass held
-   at 1700 kg/m^3) is fitted on the statics of dig_surface and dig_2m only
-   (``hydrasim.soil.estimate.fit_fee_deep``) and written into the soil
-   circuit in memory;
+1. the soil (the deep-cut law: critical depth, no surcharge, the rake
+   offset, unit mass held at 1700 kg/m^3) is fitted on the statics of
+   dig_surface and dig_2m only (``hydrasim.soil.estimate.fit_fee_rake``) and
+   written into the soil circuit in memory;
 2. ``diagnose`` runs on dig_surface and dig_2m with the whole effect library
    and scores its candidates on dig_1m;  ``--hold dig_surface`` / ``--hold
    dig_2m`` hold out another dig instead (leave-one-dig-out);
@@ -22,6 +22,7 @@ replays in the terrain its meta records).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import pathlib
 import sys
@@ -43,14 +44,15 @@ GOAL = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod"
 
 def soil_from_statics(circuit, logs) -> E.FEEFit:
     """The deep-cut soil fitted on the logs' statics, written into circuit."""
-    machine = Machine.from_circuit(circuit)
+    machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     geom = DigGeometry.concat([from_log(machine, lg) for lg in logs])
-    fit = E.fit_fee_deep(geom, surcharge=0.0, fixed={"gamma": 1700.0})
+    fit = E.fit_fee_rake(geom, surcharge=0.0, fixed={"gamma": 1700.0})
     soil = circuit.component("soil")
     for key, v in zip(("phi", "delta", "cohesion", "density"), fit.values):
         soil.values[key] = float(v)
     soil.values["critical_depth"] = fit.critical_depth
     soil.values["surcharge"] = 0.0
+    soil.values["rake_offset"] = fit.rake_offset
     return fit
 
 
@@ -77,7 +79,8 @@ def main(argv=None):
     soil = soil_from_statics(circuit, digs)
     v = soil.values
     print(f"soil on the statics of {' and '.join(FIT)}: critical depth "
-          f"{soil.critical_depth:.3f} m, phi {math.degrees(v[0]):.1f} deg, delta "
+          f"{soil.critical_depth:.3f} m, rake offset {math.degrees(soil.rake_offset):.1f} "
+          f"deg, phi {math.degrees(v[0]):.1f} deg, delta "
           f"{math.degrees(v[1]):.1f} deg, c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3; force "
           f"RMS {soil.rms / 1e3:.1f} kN ({soil.seconds:.1f} s)\n")
     d = diagnose(circuit, fit_logs, hold)

@@ -10,6 +10,7 @@ of docs/soil.md.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import pathlib
 import sys
@@ -41,24 +42,30 @@ def main(argv=None):
                     help="soil unit mass held in the fit [kg/m^3] (0: fit it)")
     args = ap.parse_args(argv)
     circuit = hydrasim.load_circuit(args.circuit)
-    machine = Machine.from_circuit(circuit)
+    # the digs with the rake the tooth's own inclination: the laws below add the offset
+    machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     logs = {n: read_log(pathlib.Path(args.logs) / f"{n}.csv") for n in DIGS}
     digs = {n: from_log(machine, logs[n]) for n in DIGS}
     fixed = {"gamma": args.density} if args.density else None
 
     print("## Joint fit on the three digs\n")
     both = DigGeometry.concat(list(digs.values()))
-    for label, fx, deep in (("plain FEE, gamma free", None, False),
-                            (f"plain FEE, gamma held at {args.density:g}", fixed, False),
-                            ("deep-cut law, gamma free", None, True),
-                            (f"deep-cut law, gamma held at {args.density:g}", fixed, True)):
-        fit = E.fit_fee_deep(both, fixed=fx, surcharge=0.0) if deep else \
-            E.fit_fee(both, fixed=fx)
+    for label, fx, law in (("plain FEE, gamma free", None, "plain"),
+                           (f"plain FEE, gamma held at {args.density:g}", fixed, "plain"),
+                           ("deep-cut law, gamma free", None, "deep"),
+                           (f"deep-cut law, gamma held at {args.density:g}", fixed, "deep"),
+                           ("deep-cut law and rake offset, gamma free", None, "rake"),
+                           (f"deep-cut law and rake offset, gamma held at {args.density:g}",
+                            fixed, "rake")):
+        fit = {"plain": lambda: E.fit_fee(both, fixed=fx),
+               "deep": lambda: E.fit_fee_deep(both, fixed=fx, surcharge=0.0),
+               "rake": lambda: E.fit_fee_rake(both, fixed=fx, surcharge=0.0)}[law]()
         v, s = fit.values, fit.std
-        if deep:
-            label += f" (critical depth {fit.critical_depth:.3f} m, no surcharge)"
-        maes = [np.mean(np.abs(fit.predict(g, E.default_mask(g)) - g.force[E.default_mask(g)]))
-                for g in digs.values()]
+        if law != "plain":
+            label += f" (critical depth {fit.critical_depth:.3f} m, no surcharge"
+            label += (f", rake offset {deg(fit.rake_offset)} deg)" if law == "rake" else ")")
+        maes = [np.mean(np.abs(fit.predict(g.with_rake_offset(fit.rake_offset), E.default_mask(g))
+                               - g.force[E.default_mask(g)])) for g in digs.values()]
         print(f"- {label}: phi {deg(v[0])} +- {deg(s[0])} deg, delta {deg(v[1])} +- "
               f"{deg(s[1])} deg, c {v[2]:.0f} +- {s[2]:.0f} Pa, gamma {v[3]:.0f} +- {s[3]:.0f} "
               f"kg/m^3; {fit.n} samples, force RMS {fit.rms / 1e3:.1f} kN, "
@@ -84,7 +91,8 @@ def main(argv=None):
                  if c.type_name == "relief_valve")
     print(f"soil: phi {deg(soil['phi'])} deg, delta {deg(soil['delta'])} deg, c "
           f"{soil['cohesion']:.0f} Pa, gamma {soil['density']:.0f} kg/m^3, critical depth "
-          f"{soil['critical_depth']:.3f} m, surcharge {soil['surcharge']:g}; highest relief "
+          f"{soil['critical_depth']:.3f} m, surcharge {soil['surcharge']:g}, rake offset "
+          f"{deg(soil['rake_offset'])} deg; highest relief "
           f"setting {relief / 1e6:.1f} MPa\n")
     print("| dig | peak tip force sim / field [kN] | max depth sim / field [m] | payload [kg] "
           "| peak cap pressure arm / bucket / boom [MPa] | arm p_cap R | bucket p_cap R | wall [s] |")

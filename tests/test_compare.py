@@ -155,7 +155,9 @@ def test_a_soil_circuit_digs_in_the_terrain_of_each_log(tmp_path):
     bare = tmp_path / "boom_updown.csv"                         # the CSV without its meta
     shutil.copy(log, bare)
     cmp = compare.compare(hydrasim.load_circuit(soil), read_log(bare))
-    assert np.max(cmp.result["soil.force"]) > 5e4
+    depth, force = cmp.result["soil.depth"], cmp.result["soil.force"]
+    assert np.max(depth) > 1.0                       # the tooth goes deep into the site
+    assert np.min(force[depth > 0.5]) > 1e4          # and the soil pushes back all along
 
 
 def test_a_bad_terrain_in_the_meta_is_explained(tmp_path):

@@ -112,7 +112,8 @@ def soil_kernel(t, y, yp, res, w, P, I):
     depth = smooth_pos(surface - z, 1e-3)
     alpha = terrain_slope(tx, tz, x)
     # rake: inclination of the tooth axis from the horizontal, 15..90 deg
-    rho = smooth_clip(math.asin(min(1.0, abs(math.sin(th + tooth)))), 0.26, 1.5708, 0.02)
+    rho = smooth_clip(math.asin(min(1.0, abs(math.sin(th + tooth)))) + P[17 + 2 * n],
+                      0.26, 1.5708, 0.02)
     vs = y[s]
     v_held = min(max(vs, 0.0), cap)
     f = 0.0
@@ -159,12 +160,14 @@ class FEESoil(Component):
     ``density`` gamma [kg/m^3]; ``width`` w [m]; ``capacity`` [m^3] (heaped
     bucket volume, caps V_s); ``terrain_x``, ``terrain_z`` [m] (surface
     profile before the dig, machine frame); ``tooth_angle`` [rad] (tooth
-    axis in the bucket frame); ``speed_smoothing`` v_eps [m/s] (0.02).
+    axis in the bucket frame); ``rake_offset`` [rad] (0: added to the
+    tooth's inclination, the rake the soil sees); ``speed_smoothing`` v_eps
+    [m/s] (0.02).
     Equations::
 
         d = max(z_surface(x_tip) - z_tip, 0)          (depth of the tip)
         alpha = -atan(dz_surface/dx)                  (surface rising towards the machine)
-        rho = asin|sin(bucket_abs + tooth_angle)|      (tooth from horizontal, 15..90 deg)
+        rho = asin|sin(bucket_abs + tooth_angle)| + rake_offset   (15..90 deg)
         F = min over beta of  d^2 w gamma g N_w + c w d N_c + V_s gamma g N_q + c_a w d N_a
         (F_x, F_z) = F R(-delta) (-v) / sqrt(|v|^2 + v_eps^2)
                      (opposes the tip's motion, turned by delta towards the ground)
@@ -232,7 +235,9 @@ class FEESoil(Component):
               Param("critical_depth", "m", 0.0, "depth where the wedge stops deepening "
                     "(0: none)", "nonnegative"),
               Param("surcharge", "1", 1.0, "share of the swept soil that loads the wedge",
-                    "nonnegative"))
+                    "nonnegative"),
+              Param("rake_offset", "rad", 0.0, "added to the tooth's inclination to give "
+                    "the rake the soil sees (then limited to 15..90 deg)"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
@@ -253,4 +258,4 @@ class FEESoil(Component):
                 self["capacity"], self["tooth_angle"], self["speed_smoothing"],
                 self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
             [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"],
-             self["critical_depth"], self["surcharge"]]
+             self["critical_depth"], self["surcharge"], self["rake_offset"]]

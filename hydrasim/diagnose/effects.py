@@ -31,6 +31,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | soil_density | each soil model | ``density`` [kg/m^3] (refit: wedge and payload weight) |
 | soil_critical_depth | each soil model | ``critical_depth`` [m] (the wedge's depth saturates) |
 | soil_surcharge | each soil model | ``surcharge`` [1] (share of the swept soil on the wedge, refit) |
+| soil_rake_offset | each soil model | ``rake_offset`` [rad] (added to the tooth's inclination, refit) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
@@ -140,6 +141,11 @@ def _soil(circuit, name, c) -> list[Candidate]:
         circuit, [f"{name}.surcharge"], 0.0, max(1.5, 2 * q), q)], [q], [0.5 * q if q > 0 else 0.5],
         "share of the swept soil resting on the wedge as a surcharge (the declared value "
         "refitted; the soil inside the bucket does not load the soil ahead of it)"))
+    r = c["rake_offset"]
+    out.append(Candidate("soil_rake_offset", name, [_fp(
+        circuit, [f"{name}.rake_offset"], math.radians(-15), math.radians(40), r)], [r],
+        [r + math.radians(10)], "rake offset: the blade the soil sees is steeper (or flatter) "
+        "than the tooth's inclination; the force's dependence on the bucket's attitude"))
     return out
 
 

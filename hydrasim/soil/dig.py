@@ -7,8 +7,8 @@ Per sample, from the joint angles ``q`` and the terrain before the dig:
     d     = max(z_surface(x) - z, 0)              depth of the tooth tip [m]
     alpha = -atan(dz_surface/dx) at x             [rad] surface rising towards the
                                                   machine (as fee_soil)
-    rho   = asin|sin(q_boom + q_arm + q_bucket + tooth_angle)|, 15..90 deg
-                                                  rake: tooth from the horizontal
+    rho   = asin|sin(q_boom + q_arm + q_bucket + tooth_angle)| + rake_offset,
+            limited to 15..90 deg                 rake: tooth from the horizontal
     dV_s/dt = w d |v| (1 - V_s / capacity)        swept volume [m^3] (as fee_soil)
 
 and the measured tip wrench from the cylinder pressures by the linkage's
@@ -24,7 +24,7 @@ force.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -45,6 +45,7 @@ class Machine:
     width: float
     capacity: float
     tooth_angle: float = 0.0
+    rake_offset: float = 0.0
 
     @classmethod
     def from_circuit(cls, circuit) -> "Machine":
@@ -73,7 +74,8 @@ class Machine:
         soils = [c for c in circuit.components.values() if isinstance(c, FEESoil)]
         if soils:
             s = soils[0]
-            return cls(att.linkage, cyl, s["width"], s["capacity"], s["tooth_angle"])
+            return cls(att.linkage, cyl, s["width"], s["capacity"], s["tooth_angle"],
+                       s["rake_offset"])
         raise ValueError(f"circuit {circuit.name!r} has no fee_soil component: it gives the "
                          "bucket width and capacity")
 
@@ -101,6 +103,12 @@ class DigGeometry:
     width: float
     payload_wrench: np.ndarray = None
     capacity: float = 1.0
+    inclination: np.ndarray = None   # the tooth's from the horizontal before the offset [rad]
+
+    def with_rake_offset(self, offset: float) -> "DigGeometry":
+        """The same dig with the rake of a ``fee_soil`` whose ``rake_offset`` is
+        ``offset`` [rad] (needs :attr:`inclination`)."""
+        return replace(self, rake=np.clip(self.inclination + offset, RAKE_MIN, RAKE_MAX))
 
     @property
     def speed(self) -> np.ndarray:
@@ -124,8 +132,11 @@ class DigGeometry:
         pw = None
         if all(g.payload_wrench is not None for g in digs):
             pw = np.vstack([g.payload_wrench for g in digs])
+        inc = None
+        if all(g.inclination is not None for g in digs):
+            inc = np.concatenate([g.inclination for g in digs])
         return cls(np.concatenate(t), width=first.width, payload_wrench=pw,
-                   capacity=first.capacity, **arrays)
+                   capacity=first.capacity, inclination=inc, **arrays)
 
     def in_soil(self, min_depth: float = 0.02) -> np.ndarray:
         return self.depth > min_depth
@@ -144,10 +155,15 @@ class DigGeometry:
                 if inside.any() else 0.0}
 
 
-def rake_angle(bucket_abs, tooth_angle=0.0):
-    """Tooth axis from the horizontal [rad], limited to 15..90 deg."""
-    return np.clip(np.arcsin(np.minimum(1.0, np.abs(np.sin(bucket_abs + tooth_angle)))),
-                   RAKE_MIN, RAKE_MAX)
+def inclination(bucket_abs, tooth_angle=0.0):
+    """The tooth axis's inclination from the horizontal [rad], 0..90 deg."""
+    return np.arcsin(np.minimum(1.0, np.abs(np.sin(bucket_abs + tooth_angle))))
+
+
+def rake_angle(bucket_abs, tooth_angle=0.0, rake_offset=0.0):
+    """Tooth axis from the horizontal plus ``rake_offset`` [rad], limited to
+    15..90 deg (the ``fee_soil`` component's rake)."""
+    return np.clip(inclination(bucket_abs, tooth_angle) + rake_offset, RAKE_MIN, RAKE_MAX)
 
 
 def swept_volume(t, depth, speed, width, capacity):
@@ -176,7 +192,7 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
         vx[k], vz[k] = J @ qd[k]
     depth = terrain.depth(x, z)
     alpha = np.array([terrain_slope(terrain.x, terrain.z, xi) for xi in x])
-    rake = rake_angle(q.sum(axis=1), machine.tooth_angle)
+    rake = rake_angle(q.sum(axis=1), machine.tooth_angle, machine.rake_offset)
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
                                            log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
@@ -193,7 +209,8 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
     return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, wrench["Fx"], wrench["Fz"],
-                       wrench["M"], power, machine.width, per_kg, machine.capacity)
+                       wrench["M"], power, machine.width, per_kg, machine.capacity,
+                       inclination(q.sum(axis=1), machine.tooth_angle))
 
 
 def terrain_after(result, terrain: Terrain, linkage: str = "att") -> Terrain:

@@ -144,6 +144,7 @@ class FEEFit:
     starts: int
     critical_depth: float = 0.0    # [m] of the law fitted with (0: none)
     surcharge: float = 1.0         # share of the swept soil loading the wedge
+    rake_offset: float = 0.0       # [rad] the geometry's (see fit_fee_rake)
 
     def params(self) -> dict:
         return dict(zip(NAMES, self.values))
@@ -264,6 +265,42 @@ def fit_fee_deep(geom, mask=None, surcharge: float = 1.0, grid=DEEP_GRID, **kw) 
         else:
             a, x1 = x1, x2
             x2 = a + g * (b - a)
+    best = min(fits.values(), key=lambda f: f.rms)
+    best.seconds = time.perf_counter() - t0
+    return best
+
+
+#: rake offsets [deg] the profile of :func:`fit_fee_rake` tries first
+RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+
+
+def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, **kw) -> FEEFit:
+    """The deep-cut law (:func:`fit_fee_deep`, ``kw``) with the rake offset of
+    the ``fee_soil`` component by its profile: the rake the soil sees is the
+    tooth's inclination plus an offset (limited to 15..90 deg). Fitted at the
+    offsets of ``grid`` [deg], then at +-``refine`` [deg] around the best; the
+    least residual wins. ``geom`` needs its ``inclination`` (as
+    :func:`hydrasim.soil.dig.from_log` gives). The returned fit's
+    ``rake_offset`` [rad] is the offset; predict with
+    ``geom.with_rake_offset(fit.rake_offset)``."""
+    if geom.inclination is None:
+        raise ValueError("the dig geometry has no tooth inclination (make it with "
+                         "hydrasim.soil.dig.from_log)")
+    t0 = time.perf_counter()
+    mask = kw.pop("mask", None)
+    mask = default_mask(geom) if mask is None else mask
+    fits = {}
+
+    def at(deg):
+        if deg not in fits:
+            f = fit_fee_deep(geom.with_rake_offset(math.radians(deg)), mask, **kw)
+            f.rake_offset = math.radians(deg)
+            fits[deg] = f
+        return fits[deg]
+    best = min((at(float(g)) for g in grid), key=lambda f: f.rms)
+    b = math.degrees(best.rake_offset)
+    for deg in (b - refine, b + refine):
+        at(deg)
     best = min(fits.values(), key=lambda f: f.rms)
     best.seconds = time.perf_counter() - t0
     return best

@@ -3,6 +3,7 @@ parameters from wrenches the model generated (5 % noise), the payload term
 against the linkage's statics, the empirical regression, and the dig
 geometry against the fee_soil component."""
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -21,7 +22,11 @@ TRUE = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
 
 @pytest.fixture(scope="module")
 def machine():
-    return Machine.from_circuit(hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml"))
+    """The soil circuit's machine with the rake the tooth's own inclination
+    (rake_offset 0): the recovery figures of docs/soil.md are on that dig
+    geometry; the offset has its own test."""
+    m = Machine.from_circuit(hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml"))
+    return dataclasses.replace(m, rake_offset=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -113,6 +118,22 @@ def test_recovers_the_critical_depth_by_its_profile(dig):
     # the fit predicts with its own law
     np.testing.assert_allclose(fit.predict_wrench(g), E.model_wrench(
         g, fit.values, None, fit.critical_depth, 0.0))
+
+
+def test_recovers_the_rake_offset_by_its_profile(dig):
+    """Wrenches made with the rake 12.5 deg steeper than the tooth's
+    inclination (and the deep-cut law), 5 % noise: the profile over the
+    offset (grid 0, 10, 20 deg, then +-2.5 deg around the best) lands on it,
+    with Psi within 10 %; without the offset the same law fits worse."""
+    true = math.radians(12.5)
+    g = _synthetic(dig.with_rake_offset(true), 4, critical_depth=0.9, surcharge=0.0)
+    g.rake = dig.rake                                   # the fit sees the tooth's own
+    fit = E.fit_fee_rake(g, grid=(0.0, 10.0, 20.0), surcharge=0.0, fixed={"gamma": TRUE[3]})
+    assert fit.rake_offset == pytest.approx(true, abs=1e-9)
+    err = np.abs(fit.values - TRUE)[:3] / TRUE[:3]
+    assert err.max() < 0.10, err
+    none = E.fit_fee_deep(g.with_rake_offset(0.0), surcharge=0.0, fixed={"gamma": TRUE[3]})
+    assert none.rms > 1.2 * fit.rms
 
 
 def test_held_parameters_stay_put(dig):

@@ -46,6 +46,13 @@ def test_soil_resists_the_dig():
     # as its surcharge: the circuit's deep-cut law)
     dc, q = soil["critical_depth"], soil["surcharge"]
     assert dc > 0 and q == 0.0
+    # the rake it reports is the tooth's inclination plus the circuit's offset
+    from hydrasim.soil.dig import RAKE_MAX, RAKE_MIN, rake_angle
+    assert soil["rake_offset"] > 0
+    rake = rake_angle(r["att.bucket_abs"], soil["tooth_angle"], soil["rake_offset"])
+    away = inside & (rake > RAKE_MIN + 0.1) & (rake < RAKE_MAX - 0.1)
+    assert away.sum() > 50
+    np.testing.assert_allclose(r["soil.rake"][away], rake[away], rtol=1e-6)
     for k in np.flatnonzero(inside)[::40]:
         d = r["soil.depth"][k]
         ref = fee_resistance(dc * math.tanh(d / dc), soil["width"], r["soil.rake"][k],
