@@ -137,12 +137,16 @@ def bench_soil(repeat):
     with 5 % noise so that the answer is known), the empirical regression,
     and the FEE force prediction per sample."""
     import copy
+    import dataclasses
     import math
     from hydrasim.fielddata import read_log
     from hydrasim.soil import estimate as E
     from hydrasim.soil.dig import Machine, from_log
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
-    g = from_log(Machine.from_circuit(c), read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
+    # the tooth's own inclination as the rake (rake_offset 0): the geometry of
+    # issue 5's figures and of the recovery test (tests/soil/test_estimate.py)
+    machine = dataclasses.replace(Machine.from_circuit(c), rake_offset=0.0)
+    g = from_log(machine, read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv"))
     true = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
     W = E.model_wrench(g, true)
     F = np.hypot(W[:, 0], W[:, 1])
