@@ -34,7 +34,8 @@ def lugre(v, z, b, f_c, f_s, v_s, sigma0, sigma1):
     Sliding at a steady v, z = g(v) sign(v) / sigma0 and F = g(v) sign(v) + b v
     (the Stribeck curve); at rest dz/dt = 0, so the bristles hold any force
     below the breakaway F_s with a deflection F / sigma0 and nothing creeps."""
-    g = f_c + (f_s - f_c) * math.exp(-(v / v_s) ** 2)
+    # a fit may take the friction to nought: the bristles then hold nothing
+    g = max(f_c + (f_s - f_c) * math.exp(-(v / v_s) ** 2), 1e-6)
     zdot = v - sigma0 * abs(v) * z / g
     return zdot, sigma0 * z + sigma1 * zdot + b * v
 
