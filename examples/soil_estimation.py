@@ -77,10 +77,13 @@ def main(argv=None):
           "peak [N] | fitted phi / delta / c / gamma (d_c) |")
     print("|---|---|---|---|---|---|---|")
     names = list(digs)
-    for law, deep in (("plain FEE", False), ("deep-cut", True)):
-        for k, p in enumerate(E.cross_validate(digs, fixed=fixed, deep=deep)):
+    for law, deep, rake in (("plain FEE", False, False), ("deep-cut", True, False),
+                            ("deep-cut + rake offset", True, True)):
+        for k, p in enumerate(E.cross_validate(digs, fixed=fixed, deep=deep, rake=rake)):
             v = p.fit.values
             dc = f" ({p.fit.critical_depth:.2f} m)" if deep else ""
+            if rake:
+                dc = f" ({p.fit.critical_depth:.2f} m, {deg(p.fit.rake_offset)} deg)"
             print(f"| {law} | {names[k]} -> {p.dig} | {p.samples} | {p.mae_analytical:,.0f} | "
                   f"{p.mae_empirical:,.0f} | {p.peak:,.0f} | {deg(v[0])} deg / {deg(v[1])} deg / "
                   f"{v[2]:.0f} Pa / {v[3]:.0f}{dc} |")

@@ -364,7 +364,7 @@ class Prediction:
 
 
 def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
-                   seed: int = 0, deep: bool = False) -> list[Prediction]:
+                   seed: int = 0, deep: bool = False, rake: bool = False) -> list[Prediction]:
     """The protocol of Luengo, Singh and Cannon: walk through the digs in
     order; before each dig (from the second on) fit both models on the last
     ``window`` usable samples (:func:`default_mask`) seen so far, then predict
@@ -372,7 +372,9 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
     mean absolute difference of the tip force magnitude (as the payload-free
     inverse statics reads it) over the dig's usable samples. ``deep``: the
     analytical model is the deep-cut law (:func:`fit_fee_deep`, no
-    surcharge) instead of the plain FEE."""
+    surcharge) instead of the plain FEE; ``rake``: the deep-cut law with the
+    rake offset by its profile (:func:`fit_fee_rake`; the digs need their
+    ``inclination``)."""
     names = list(digs)
     out = []
     for k in range(1, len(names)):
@@ -380,14 +382,19 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
         use = np.flatnonzero(default_mask(seen))[-window:]
         train = np.zeros(len(seen.t), bool)
         train[use] = True
-        fee = fit_fee_deep(seen, train, surcharge=0.0, fixed=fixed, seed=seed) if deep else \
-            fit_fee(seen, train, fixed=fixed, seed=seed)
+        if rake:
+            fee = fit_fee_rake(seen, mask=train, surcharge=0.0, fixed=fixed, seed=seed)
+        elif deep:
+            fee = fit_fee_deep(seen, train, surcharge=0.0, fixed=fixed, seed=seed)
+        else:
+            fee = fit_fee(seen, train, fixed=fixed, seed=seed)
         emp = fit_empirical(seen, train)
         g = digs[names[k]]
         m = default_mask(g) & np.isfinite(g.fx) & np.isfinite(g.fz)
         f = g.force[m]
+        seen_as = g.with_rake_offset(fee.rake_offset) if rake else g
         out.append(Prediction(names[k], int(m.sum()),
-                              float(np.mean(np.abs(fee.predict(g, m) - f))),
+                              float(np.mean(np.abs(fee.predict(seen_as, m) - f))),
                               float(np.mean(np.abs(emp.predict_force(g, m) - f))),
                               float(np.max(f)), fee))
     return out

@@ -136,6 +136,26 @@ def test_recovers_the_rake_offset_by_its_profile(dig):
     assert none.rms > 1.2 * fit.rms
 
 
+def test_cross_validation_with_the_rake_offset_predicts_the_next_dig(dig):
+    """Two digs made with a 12.5 deg offset (the 1 m dig's geometry, two noise
+    seeds): fitted on the last 300 samples of the first, the law with the
+    offset by its profile finds the offset and predicts the second to the
+    noise (5 % of the force per component); the deep-cut law without it
+    misses by four times as much."""
+    true = math.radians(12.5)
+    digs = {}
+    for name, seed in (("a", 5), ("b", 6)):
+        g = _synthetic(dig.with_rake_offset(true), seed, critical_depth=0.9, surcharge=0.0)
+        g.rake = dig.rake
+        digs[name] = g
+    (p,) = E.cross_validate(digs, fixed={"gamma": TRUE[3]}, deep=True, rake=True)
+    (q,) = E.cross_validate(digs, fixed={"gamma": TRUE[3]}, deep=True)
+    m = E.default_mask(digs["b"])
+    assert p.fit.rake_offset == pytest.approx(true, abs=1e-9)
+    assert p.mae_analytical < 0.06 * np.mean(digs["b"].force[m])
+    assert p.mae_analytical < 0.5 * q.mae_analytical          # 3.1 against 12.0 kN
+
+
 def test_held_parameters_stay_put(dig):
     fit = E.fit_fee(_synthetic(dig, 0), _window(dig), fixed={"delta": TRUE[1]})
     assert fit.values[1] == TRUE[1] and fit.std[1] == 0.0
