@@ -34,7 +34,9 @@ squares (columns that do not vary in the data are left out).
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -274,33 +276,46 @@ def fit_fee_deep(geom, mask=None, surcharge: float = 1.0, grid=DEEP_GRID, **kw) 
 RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 
 
-def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, **kw) -> FEEFit:
+def _deep_at_offset(args):
+    """One point of the rake-offset profile (a process-pool job)."""
+    geom, mask, deg, kw = args
+    f = fit_fee_deep(geom.with_rake_offset(math.radians(deg)), mask, **kw)
+    f.rake_offset = math.radians(deg)
+    return deg, f
+
+
+def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, workers: int | None = None,
+                 **kw) -> FEEFit:
     """The deep-cut law (:func:`fit_fee_deep`, ``kw``) with the rake offset of
     the ``fee_soil`` component by its profile: the rake the soil sees is the
     tooth's inclination plus an offset (limited to 15..90 deg). Fitted at the
     offsets of ``grid`` [deg], then at +-``refine`` [deg] around the best; the
     least residual wins. ``geom`` needs its ``inclination`` (as
-    :func:`hydrasim.soil.dig.from_log` gives). The returned fit's
-    ``rake_offset`` [rad] is the offset; predict with
-    ``geom.with_rake_offset(fit.rake_offset)``."""
+    :func:`hydrasim.soil.dig.from_log` gives). The profile's points run in
+    ``workers`` processes (default: every core; 1: in this process; the
+    answer is the same). The returned fit's ``rake_offset`` [rad] is the
+    offset; predict with ``geom.with_rake_offset(fit.rake_offset)``."""
     if geom.inclination is None:
         raise ValueError("the dig geometry has no tooth inclination (make it with "
                          "hydrasim.soil.dig.from_log)")
     t0 = time.perf_counter()
     mask = kw.pop("mask", None)
     mask = default_mask(geom) if mask is None else mask
+    workers = workers or os.cpu_count() or 1
+    pool = ProcessPoolExecutor(min(workers, len(grid))) if workers > 1 else None
     fits = {}
 
-    def at(deg):
-        if deg not in fits:
-            f = fit_fee_deep(geom.with_rake_offset(math.radians(deg)), mask, **kw)
-            f.rake_offset = math.radians(deg)
-            fits[deg] = f
-        return fits[deg]
-    best = min((at(float(g)) for g in grid), key=lambda f: f.rms)
-    b = math.degrees(best.rake_offset)
-    for deg in (b - refine, b + refine):
-        at(deg)
+    def run(degs):
+        jobs = [(geom, mask, float(d), kw) for d in degs if float(d) not in fits]
+        done = pool.map(_deep_at_offset, jobs) if pool else map(_deep_at_offset, jobs)
+        fits.update(done)
+    try:
+        run(grid)
+        b = math.degrees(min(fits.values(), key=lambda f: f.rms).rake_offset)
+        run((b - refine, b + refine))
+    finally:
+        if pool:
+            pool.shutdown()
     best = min(fits.values(), key=lambda f: f.rms)
     best.seconds = time.perf_counter() - t0
     return best

@@ -128,8 +128,12 @@ def test_recovers_the_rake_offset_by_its_profile(dig):
     true = math.radians(12.5)
     g = _synthetic(dig.with_rake_offset(true), 4, critical_depth=0.9, surcharge=0.0)
     g.rake = dig.rake                                   # the fit sees the tooth's own
-    fit = E.fit_fee_rake(g, grid=(0.0, 10.0, 20.0), surcharge=0.0, fixed={"gamma": TRUE[3]})
+    fit = E.fit_fee_rake(g, grid=(0.0, 10.0, 20.0), surcharge=0.0, fixed={"gamma": TRUE[3]},
+                         workers=2)
     assert fit.rake_offset == pytest.approx(true, abs=1e-9)
+    serial = E.fit_fee_rake(g, grid=(0.0, 10.0, 20.0), surcharge=0.0, fixed={"gamma": TRUE[3]},
+                            workers=1)                    # the profile's processes change nothing
+    assert serial.rake_offset == fit.rake_offset and np.array_equal(serial.values, fit.values)
     err = np.abs(fit.values - TRUE)[:3] / TRUE[:3]
     assert err.max() < 0.10, err
     none = E.fit_fee_deep(g.with_rake_offset(0.0), surcharge=0.0, fixed={"gamma": TRUE[3]})
