@@ -57,9 +57,12 @@ def main(argv=None):
                            ("deep-cut law and rake offset, gamma free", None, "rake"),
                            (f"deep-cut law and rake offset, gamma held at {args.density:g}",
                             fixed, "rake")):
-        fit = {"plain": lambda: E.fit_fee(both, fixed=fx),
-               "deep": lambda: E.fit_fee_deep(both, fixed=fx, surcharge=0.0),
-               "rake": lambda: E.fit_fee_rake(both, fixed=fx, surcharge=0.0)}[law]()
+        if law == "rake":
+            fit = E.fit_fee_rake(both, fixed=fx, surcharge=0.0)
+        elif law == "deep":
+            fit = E.fit_fee_deep(both, fixed=fx, surcharge=0.0)
+        else:
+            fit = E.fit_fee(both, fixed=fx)
         v, s = fit.values, fit.std
         if law != "plain":
             label += f" (critical depth {fit.critical_depth:.3f} m, no surcharge"

@@ -407,9 +407,9 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
         g = digs[names[k]]
         m = default_mask(g) & np.isfinite(g.fx) & np.isfinite(g.fz)
         f = g.force[m]
-        seen_as = g.with_rake_offset(fee.rake_offset) if rake else g
+        fitted_rake = g.with_rake_offset(fee.rake_offset) if rake else g   # the law's rake
         out.append(Prediction(names[k], int(m.sum()),
-                              float(np.mean(np.abs(fee.predict(seen_as, m) - f))),
+                              float(np.mean(np.abs(fee.predict(fitted_rake, m) - f))),
                               float(np.mean(np.abs(emp.predict_force(g, m) - f))),
                               float(np.max(f)), fee))
     return out
