@@ -102,6 +102,12 @@ def assemble(circuit: Circuit) -> Model:
         loc = _loc(circuit, comp) if comp else Location(circuit.source)
         errs.add(msg, loc.line, loc.column, suggestion)
 
+    # values set through the API after loading are checked here too, and a
+    # component whose own states depend on its parameters sets them now
+    for name, c in comps.items():
+        for key, msg in c.validate():
+            add(f"{name}.{key}: {msg}", name)
+
     # ---- physical nodes -----------------------------------------------------
     nodes = circuit.physical_nodes()
     port_node: dict[tuple[str, str], int] = {}
@@ -190,6 +196,9 @@ def assemble(circuit: Circuit) -> Model:
             continue
         state_base[cname] = len(names)
         for s, kind, v in zip(c.states, c.state_kinds(), c.initial_states(fluid)):
+            if s.from_port:
+                nd = infos[port_node[(cname, s.from_port)]]
+                v = y0[nd.y_index] if nd.y_index >= 0 else v
             if kind == "alg":
                 alg.append(len(names))
             names.append(f"{cname}.{s.name}")

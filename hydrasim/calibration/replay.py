@@ -197,7 +197,11 @@ class Replay:
             touched.add(comp)
         for owner in touched - {"fluid"}:
             c = self.circuit.component(owner)
+            n_states = len(c.states)
             faults = c.validate()
+            # a value that switches a component's own states on or off (a
+            # viscoelastic hose wall, a stick-slip law) changes the DAE's size
+            reassemble |= len(c.states) != n_states
             if faults:
                 raise HydrasimError(f"{owner}: {faults[0][1]} (with "
                                     + ", ".join(f"{p.key} = {v:.6g}" for p, v in

@@ -94,6 +94,7 @@ class State:
     kind: str = "diff"
     scale: float = 1.0
     doc: str = ""
+    from_port: str = ""     # starts at the initial pressure of this port's node
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ import math
 
 from numba import njit
 
-from hydrasim.components.base import HYDRAULIC, Component, Output, Param, Port, register
+from hydrasim.components.base import HYDRAULIC, Component, Output, Param, Port, State, register
 
 
 @njit(cache=True)
@@ -14,6 +14,13 @@ def volume_kernel(t, y, yp, res, w, P, I):
     w[n + 2] += P[0]
     w[n + 3] += P[1]
     w[I[2]] = w[n]
+    s = I[1]
+    if s >= 0:
+        # viscoelastic wall: its slow expansion follows the pressure with a lag
+        c_ve, tau = P[2], P[3]
+        dpw = (w[n] - y[s]) / tau
+        res[s] = yp[s] - dpw
+        w[n + 1] -= c_ve * dpw
 
 
 @register
@@ -21,11 +28,19 @@ class Volume(Component):
     """Lumped volume giving its node a pressure state.
 
     Ports: ``port`` (hydraulic; any number of connections join it).
+    States: none of its own, except the wall's relaxed pressure ``p_wall``
+    [Pa] with a viscoelastic wall (starts at the node's initial pressure).
     Parameters: ``volume`` V [m^3]; ``wall_bulk_modulus`` [Pa] (inf: rigid);
-    ``p_init`` [Pa].
+    ``viscoelastic_bulk_modulus`` beta_ve [Pa] (inf: none) and
+    ``viscoelastic_time_constant`` tau [s] (0.05): a wall that also expands
+    slowly, as a rubber hose does (the viscoelastic hose wall of Simscape's
+    hydraulic chambers and pipelines): soft to slow pressure changes, stiff
+    to fast ones, and dissipating the energy of a pressure oscillation near
+    1/(2 pi tau) with no loss in a steady flow; ``p_init`` [Pa].
     Equations (for the node)::
 
-        (V/beta_eff(p) + V/beta_wall) dp/dt = sum Q_in
+        (V/beta_eff(p) + V/beta_wall) dp/dt = sum Q_in - Q_wall
+        Q_wall = (V/beta_ve) dp_wall/dt,   tau dp_wall/dt = p - p_wall
 
     Outputs: ``p`` [Pa].
     """
@@ -33,16 +48,30 @@ class Volume(Component):
     ports = (Port("port", HYDRAULIC),)
     params = (Param("volume", "m^3", None, "volume", "positive"),
               Param("wall_bulk_modulus", "Pa", float("inf"), "wall stiffness", "positive"),
+              Param("viscoelastic_bulk_modulus", "Pa", float("inf"),
+                    "stiffness of the wall's slow (viscoelastic) expansion (inf: none)",
+                    "positive"),
+              Param("viscoelastic_time_constant", "s", 0.05,
+                    "time constant of the wall's slow expansion", "positive"),
               Param("p_init", "Pa", float("nan"), "initial pressure"))
     outputs = (Output("p", "Pa", "pressure"),)
     capacitive = ("port",)
     kernel = volume_kernel
 
+    def validate(self):
+        self.states = ()
+        if math.isfinite(self["viscoelastic_bulk_modulus"]):
+            self.states = (State("p_wall", "Pa", "diff", 1e6, "pressure the wall has relaxed "
+                                 "to", from_port="port"),)
+        return []
+
     def node_initial(self):
         return {} if math.isnan(self["p_init"]) else {"port": {"p": self["p_init"]}}
 
     def pack(self, fluid):
-        return [self["volume"], self["volume"] / self["wall_bulk_modulus"]]
+        return [self["volume"], self["volume"] / self["wall_bulk_modulus"],
+                self["volume"] / self["viscoelastic_bulk_modulus"],
+                self["viscoelastic_time_constant"]]
 
 
 @njit(cache=True)

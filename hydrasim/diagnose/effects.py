@@ -17,6 +17,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
 | hose_compliance | all hoses (one value) | ``wall_bulk_modulus`` [Pa] |
 | line_pressure_loss | all hoses (one value) | ``loss_coefficient`` zeta [1] (turbulent) |
+| hose_viscoelasticity | the volumes of the cylinder and pump lines (one value) | ``viscoelastic_bulk_modulus`` [Pa] (at their declared time constant) |
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
 | valve_metering | each open-centre valve | ``metering_gain`` [1] (scale on the metering areas) |
 | valve_bypass | each open-centre valve | ``bypass_gain`` [1] (scale on the bypass area) |
@@ -84,6 +85,23 @@ def _cylinder_groups(circuit: Circuit) -> list[list[str]]:
                    node_of.get((name, "rod")), round(c.areas()[0], 9))
             groups.setdefault(key, []).append(name)
     return list(groups.values())
+
+
+#: [Pa] the viscoelastic wall modulus that stands for "none" (1.5e-3 of the
+#: oil's compliance at 1.5 GPa)
+VISCOELASTIC_OFF = 1e12
+
+
+def _line_volumes(circuit: Circuit) -> list[str]:
+    """Volumes on a cylinder's work port or a pump's outlet: the hoses of a
+    mobile machine's lines, lumped."""
+    out = []
+    for nd in circuit.physical_nodes():
+        kinds = {(circuit.components[c].type_name, p) for c, p in nd.members}
+        if any(t == "cylinder" and p in ("A", "B") or t == "fixed_pump" and p == "outlet"
+               for t, p in kinds):
+            out += [c for c, p in nd.members if circuit.components[c].type_name == "volume"]
+    return sorted(set(out))
 
 
 def _offered(circuit, effect, target, keys, declared, scale, lo, hi, physics) -> Candidate:
@@ -255,6 +273,18 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                             "pressure lost in the lines (fittings, bends, undersized hoses): "
                             "a drop growing with the square of the flow; slower under "
                             "high flow, chamber pressures further from the supply's"))
+    lines = _line_volumes(circuit)
+    if lines:
+        b = comps[lines[0]]["viscoelastic_bulk_modulus"]
+        declared = math.isfinite(b)
+        start = b if declared else 1e9
+        out.append(Candidate("hose_viscoelasticity", "lines", [_fp(
+            circuit, [f"{v}.viscoelastic_bulk_modulus" for v in lines], min(5e7, b),
+            VISCOELASTIC_OFF, start)], [b if declared else VISCOELASTIC_OFF],
+            [0.5 * b if declared else start],
+            "rubber hoses that creep: their walls expand late, soft to slow pressure changes "
+            "and stiff to fast ones; damps the oil-column ringing with no loss in steady "
+            "motion" + (" (the declared value refitted)" if declared else "")))
     fl = circuit.fluid
     out.append(_offered(circuit, "entrained_air", "fluid", ["fluid.air_fraction"],
                         fl.air_fraction, 0.005, 1e-4, 0.1,

@@ -142,3 +142,54 @@ def test_pressure_source_and_tank_flow_accounting():
     q = 0.6 * 1e-6 * math.sqrt(2 * 5e6 / 860)
     assert r["tank.q_in"][-1] == pytest.approx(q, rel=1e-4)
     assert r["ps.q_in"][-1] == pytest.approx(-q, rel=1e-4)
+
+
+def test_viscoelastic_wall_follows_its_closed_form():
+    """A constant flow Q into a volume whose wall also creeps (C_ve = V/beta_ve,
+    time constant tau): with e = p - p_wall, e' = Q/C - e (C + C_ve)/(C tau),
+    so e = e_inf (1 - exp(-t/tau_e)), e_inf = Q tau/(C + C_ve), tau_e = C tau/(C + C_ve),
+    and p = p0 + Q t/C - C_ve/(C tau) e_inf (t - tau_e (1 - exp(-t/tau_e))):
+    stiff (C) to the first step, soft (C + C_ve) once the wall has crept."""
+    q, beta_ve, tau = 1e-4, 0.5e9, 0.01
+    r = run(f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.05 s, output_step: 0.5 ms, rtol: 1e-8}}
+        components:
+          src: {{type: flow_source, flow: {q}}}
+          vol: {{type: volume, volume: 1 L, viscoelastic_bulk_modulus: {beta_ve},
+                viscoelastic_time_constant: {tau}}}
+        connections:
+          - [src.port, vol.port]
+    """)
+    c, c_ve = V / BETA, V / beta_ve
+    e_inf, tau_e = q * tau / (c + c_ve), c * tau / (c + c_ve)
+    t = r.t
+    e = e_inf * (1 - np.exp(-t / tau_e))
+    p = 101325 + q * t / c - c_ve / (c * tau) * e_inf * (t - tau_e * (1 - np.exp(-t / tau_e)))
+    np.testing.assert_allclose(r["vol.p"], p, rtol=1e-6)
+    np.testing.assert_allclose(r["vol.p"] - r["vol.p_wall"], e, rtol=1e-4, atol=1.0)
+    # late on the pressure rises at Q/(C + C_ve): the wall's slow part has joined in
+    late = t > 10 * tau_e
+    slope = np.polyfit(t[late], r["vol.p"][late], 1)[0]
+    assert slope == pytest.approx(q / (c + c_ve), rel=1e-3)
+
+
+def test_viscoelastic_wall_set_after_loading_adds_its_state():
+    """A value set through the API after the circuit is loaded (as calibrate and
+    diagnose do) is checked and takes effect: the wall's state appears, and it
+    starts at the node's initial pressure (no start-up transient)."""
+    import hydrasim
+    from tests.conftest import circuit
+    c = circuit("""
+        fluid: {bulk_modulus: 1 GPa}
+        simulation: {t_end: 0.02 s, output_step: 1 ms}
+        components:
+          src: {type: flow_source, flow: 0}
+          vol: {type: volume, volume: 1 L, p_init: 10 MPa}
+        connections:
+          - [src.port, vol.port]
+    """)
+    c.component("vol").values["viscoelastic_bulk_modulus"] = 0.5e9
+    r = hydrasim.simulate(c)
+    np.testing.assert_allclose(r["vol.p_wall"], 10e6, rtol=1e-9)
+    np.testing.assert_allclose(r["vol.p"], 10e6, rtol=1e-9)

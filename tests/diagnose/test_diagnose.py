@@ -35,6 +35,14 @@ LINE_CASES = {
     "relief_override": ({"relief.flow_gradient": 1.5e-10}, "relief_override(relief)", 1.5e-10),
 }
 LINE_TRACES = ("cyl.x [m]", "cyl.p_cap [Pa]", "cyl.p_rod [Pa]", "supply.p [Pa]")
+# the lift with rubber hoses (volumes) on the cylinder's and the pump's lines:
+# their walls creep
+HOSES = ROOT / "tests" / "diagnose" / "pump_lift_hoses.yaml"
+HOSE_CASES = {
+    "hose_viscoelasticity": ({f"{v}.viscoelastic_bulk_modulus": 5e8
+                              for v in ("hose_A", "hose_B", "supply")},
+                             "hose_viscoelasticity(lines)", 5e8),
+}
 
 
 def logs_with(tmp_path, truth, circuit=CIRCUIT, traces=LINE_TRACES[:3]):
@@ -49,11 +57,14 @@ def nrmse(rows):
     return float(np.mean([m.nrmse for m in rows]))
 
 
-@pytest.mark.parametrize("effect", sorted(CASES) + sorted(LINE_CASES))
+@pytest.mark.parametrize("effect", sorted(CASES) + sorted(LINE_CASES) + sorted(HOSE_CASES))
 def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
     if effect in CASES:
         truth, winner, value = CASES[effect]
         circuit, fit, hold = CIRCUIT, *logs_with(tmp_path, truth)
+    elif effect in HOSE_CASES:
+        truth, winner, value = HOSE_CASES[effect]
+        circuit, fit, hold = HOSES, *logs_with(tmp_path, truth, HOSES)
     else:
         truth, winner, value = LINE_CASES[effect]
         circuit, fit, hold = LINES, *logs_with(tmp_path, truth, LINES, LINE_TRACES)
