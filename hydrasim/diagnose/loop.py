@@ -33,12 +33,15 @@ One round:
    fit without the coarse stage stopped at another minimum, 10.1 instead of
    12.2 kN, after which the next round no longer found the boom's friction) (or, without holdout logs, by AIC on the
    fit logs with the effective number of residuals);
-4. the winner is added if it lowers the holdout cost by at least ``min_gain``
+4. the winner (the best holdout gain) is added if it lowers the holdout cost by at least ``min_gain``
    (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
    the excavator, where one effect acts on one of three cylinders seen by
    14 channels, a real effect gains 5-10 %) and its fitted value differs
    significantly from "off" (the 95 % interval excludes it); otherwise the
-   loop stops;
+   loop stops. A candidate that fails these tests is not offered again; one
+   that passes them but gains less than the winner is fitted again in the
+   next round, beside that round's best-ranked (the winner changes the
+   residual; a first-order evidence score can then miss what a fit finds);
 5. the backward step: an accepted effect whose final interval (after the
    later effects' joint refits) includes "off" is refitted out, and goes if
    the holdout cost rises by less than ``min_gain`` without it (the mirror
@@ -295,6 +298,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
         gridded: set[str] = set()         # command delays already probed on the coarse grid
+        runners_up: set[str] = set()      # qualified last round, but lost to the winner
         dropped: list[tuple[str, float]] = []
         while len(accepted) < max_effects:
             t_round = time.perf_counter()
@@ -380,6 +384,11 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             tried = []
             best = None
             chosen = [(c, sc) for c, sc in evidence[:top_k] if sc >= min_evidence]
+            # last round's runners-up are fitted again whatever their evidence now (a
+            # first-order score can miss what a fit finds: after the hoses on dig_1m,
+            # the boom friction's probe no longer ranks it in the top three)
+            chosen += [(c, sc) for c, sc in evidence if c.name in runners_up and
+                       c.name not in {a.name for a, _ in chosen}]
             t_fits = time.perf_counter()
             # the candidates are fitted side by side, one process each (a fit of one
             # parameter has a single Jacobian column: nothing to share out inside it)
@@ -413,8 +422,16 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                 if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
                     best = (c, entry)
             for t_ in tried:
-                if best is None or t_["name"] != best[0].name:
+                # one that failed (no gain, or not told from "off") is not offered again;
+                # one that qualified but lost to a better one stays in the library: after
+                # the winner is in, the residual is another (on dig_1m held out, the
+                # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %)
+                if (best is None or t_["name"] != best[0].name) and \
+                        not (t_["significant"] and t_["gain"] >= min_gain):
                     rejected.add(t_["name"])
+                t_["kept"] = t_["name"] not in rejected
+            runners_up = {t_["name"] for t_ in tried if t_["kept"] and
+                          (best is None or t_["name"] != best[0].name)}
             rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
                 {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
                 best[0].name if best else None, sigs, lags, t_fits - t_round,

@@ -27,7 +27,8 @@ def text(d: Diagnosis) -> str:
         for f in r.fitted:
             vals = ", ".join(f"{v:.4g} [{a:.4g} .. {b:.4g}] {u}" for v, (a, b), u in
                              zip(f["values"], f["ci95"], f["units"]))
-            verdict = "ACCEPTED" if f["name"] == r.accepted else "rejected"
+            verdict = "ACCEPTED" if f["name"] == r.accepted else (
+                "not added this round (another gains more)" if f.get("kept") else "rejected")
             why = "" if f["significant"] else " (interval includes 'off')"
             edge = [side for side in f.get("at_bound", []) if side]
             if edge:
