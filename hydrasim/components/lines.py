@@ -65,6 +65,10 @@ class Volume(Component):
                                  "to", from_port="port"),)
         return []
 
+    def initial_states(self, fluid) -> list[float]:
+        # the node's initial pressure replaces this (State.from_port) unless it is driven
+        return [fluid.p_atm] * len(self.states)
+
     def node_initial(self):
         return {} if math.isnan(self["p_init"]) else {"port": {"p": self["p_init"]}}
 

@@ -280,7 +280,7 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
         start = b if declared else 1e9
         out.append(Candidate("hose_viscoelasticity", "lines", [_fp(
             circuit, [f"{v}.viscoelastic_bulk_modulus" for v in lines], min(5e7, b),
-            VISCOELASTIC_OFF, start)], [b if declared else VISCOELASTIC_OFF],
+            max(VISCOELASTIC_OFF, 10 * start), start)], [b if declared else VISCOELASTIC_OFF],
             [0.5 * b if declared else start],
             "rubber hoses that creep: their walls expand late, soft to slow pressure changes "
             "and stiff to fast ones; damps the oil-column ringing with no loss in steady "
