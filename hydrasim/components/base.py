@@ -83,6 +83,7 @@ class Param:
     check: str | None = None
     kind: str = "float"
     choices: tuple = ()
+    no_limit: bool = False      # inf accepted (meaning none) though the default is finite
 
 
 @dataclass(frozen=True)
@@ -274,7 +275,8 @@ PLAUSIBLE = 1e18
 
 
 def _check(p: Param, arr: np.ndarray) -> None:
-    if np.any(np.isinf(arr)) and not (isinstance(p.default, float) and math.isinf(p.default)):
+    if np.any(np.isinf(arr)) and not (p.no_limit or isinstance(p.default, float)
+                                      and math.isinf(p.default)):
         raise UnitError(f"expected a finite number, got {_fmt(arr)} (inf is only allowed "
                         "where it means 'no limit', as for u_max or wall_bulk_modulus)")
     fin = arr[np.isfinite(arr)]

@@ -94,6 +94,16 @@ def hose_kernel(t, y, yp, res, w, P, I):
     w[a + 1] -= q
     w[b + 1] += q
     w[o] = q
+    s = I[2]
+    if s >= 0:
+        # viscoelastic wall at each end (as the volume's)
+        c_ve, tau = P[4], P[5]
+        dpa = (w[a] - y[s]) / tau
+        dpb = (w[b] - y[s + 1]) / tau
+        res[s] = yp[s] - dpa
+        res[s + 1] = yp[s + 1] - dpb
+        w[a + 1] -= c_ve * dpa
+        w[b + 1] -= c_ve * dpb
 
 
 @register
@@ -104,7 +114,10 @@ class Hose(Component):
     Ports: ``A``, ``B`` (hydraulic).
     Parameters: ``length`` L [m], ``diameter`` d [m] (inner),
     ``wall_bulk_modulus`` [Pa] (hose expansion, default 1 GPa... set inf for
-    steel pipe), ``loss_coefficient`` zeta [1] (the line's local losses:
+    steel pipe), ``viscoelastic_bulk_modulus`` [Pa] (inf: none) and
+    ``viscoelastic_time_constant`` [s] (0.05): the wall's slow expansion, at
+    each end as in ``volume`` (own states ``p_wall_A``, ``p_wall_B`` [Pa]),
+    ``loss_coefficient`` zeta [1] (the line's local losses:
     fittings, bends, swivels, couplings, summed; default 0), ``p_init`` [Pa].
     Equations::
 
@@ -122,13 +135,29 @@ class Hose(Component):
     ports = (Port("A", HYDRAULIC), Port("B", HYDRAULIC))
     params = (Param("length", "m", None, "length", "positive"),
               Param("diameter", "m", None, "inner diameter", "positive"),
-              Param("wall_bulk_modulus", "Pa", 1e9, "hose wall stiffness", "positive"),
+              Param("wall_bulk_modulus", "Pa", 1e9, "hose wall stiffness (inf: a rigid pipe)",
+                    "positive", no_limit=True),
               Param("loss_coefficient", "1", 0.0, "local (turbulent) loss coefficient zeta",
                     "nonnegative"),
+              Param("viscoelastic_bulk_modulus", "Pa", float("inf"),
+                    "stiffness of the wall's slow (viscoelastic) expansion (inf: none)",
+                    "positive"),
+              Param("viscoelastic_time_constant", "s", 0.05,
+                    "time constant of the wall's slow expansion", "positive"),
               Param("p_init", "Pa", float("nan"), "initial pressure"))
     outputs = (Output("q", "m^3/s", "flow A->B"),)
     capacitive = ("A", "B")
     kernel = hose_kernel
+
+    def validate(self):
+        self.states = ()
+        if math.isfinite(self["viscoelastic_bulk_modulus"]):
+            self.states = tuple(State(f"p_wall_{e}", "Pa", "diff", 1e6, "pressure the wall "
+                                      f"at {e} has relaxed to", from_port=e) for e in "AB")
+        return []
+
+    def initial_states(self, fluid) -> list[float]:
+        return [fluid.p_atm] * len(self.states)
 
     def node_initial(self):
         if math.isnan(self["p_init"]):
@@ -141,4 +170,5 @@ class Hose(Component):
         mu = fluid.density * fluid.viscosity
         r = 128 * mu * self["length"] / (math.pi * self["diameter"] ** 4)
         k = self["loss_coefficient"] * fluid.density / (2 * area ** 2)
-        return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r, k]
+        return [vol / 2, vol / 2 / self["wall_bulk_modulus"], r, k,
+                vol / 2 / self["viscoelastic_bulk_modulus"], self["viscoelastic_time_constant"]]

@@ -17,7 +17,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
 | hose_compliance | all hoses (one value) | ``wall_bulk_modulus`` [Pa] |
 | line_pressure_loss | all hoses (one value) | ``loss_coefficient`` zeta [1] (turbulent) |
-| hose_viscoelasticity | the volumes of the cylinder and pump lines (one value) | ``viscoelastic_bulk_modulus`` [Pa] (at their declared time constant) |
+| hose_viscoelasticity | every hose and the volumes of the cylinder and pump lines (one value) | ``viscoelastic_bulk_modulus`` [Pa] (at their declared time constant) |
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
 | valve_metering | each open-centre valve | ``metering_gain`` [1] (scale on the metering areas) |
 | valve_bypass | each open-centre valve | ``bypass_gain`` [1] (scale on the bypass area) |
@@ -93,9 +93,9 @@ VISCOELASTIC_OFF = 1e12
 
 
 def _line_volumes(circuit: Circuit) -> list[str]:
-    """Volumes on a cylinder's work port or a pump's outlet: the hoses of a
-    mobile machine's lines, lumped."""
-    out = []
+    """Every hose, and the volumes on a cylinder's work port or a pump's
+    outlet (the hoses of a mobile machine's lines, lumped)."""
+    out = [n for n, c in circuit.components.items() if c.type_name == "hose"]
     for nd in circuit.physical_nodes():
         kinds = {(circuit.components[c].type_name, p) for c, p in nd.members}
         if any(t == "cylinder" and p in ("A", "B") or t == "fixed_pump" and p == "outlet"

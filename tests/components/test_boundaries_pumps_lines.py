@@ -193,3 +193,30 @@ def test_viscoelastic_wall_set_after_loading_adds_its_state():
     r = hydrasim.simulate(c)
     np.testing.assert_allclose(r["vol.p_wall"], 10e6, rtol=1e-9)
     np.testing.assert_allclose(r["vol.p"], 10e6, rtol=1e-9)
+
+
+def test_hose_viscoelastic_wall_matches_the_volumes_closed_form():
+    """A short, wide hose (no pressure drop between its ends) with a creeping
+    wall is one volume with that wall: the closed form of
+    test_viscoelastic_wall_follows_its_closed_form, both ends' states too."""
+    q, beta_ve, tau = 1e-4, 0.5e9, 0.01
+    length = V / (math.pi * 0.2 ** 2 / 4)
+    r = run(f"""
+        fluid: {{bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.05 s, output_step: 0.5 ms, rtol: 1e-8}}
+        components:
+          src: {{type: flow_source, flow: {q}}}
+          hose: {{type: hose, length: {length}, diameter: 0.2, wall_bulk_modulus: .inf,
+                 viscoelastic_bulk_modulus: {beta_ve}, viscoelastic_time_constant: {tau}}}
+          plug: {{type: plug}}
+        connections:
+          - [src.port, hose.A]
+          - [hose.B, plug.port]
+    """)
+    c, c_ve = V / BETA, V / beta_ve
+    e_inf, tau_e = q * tau / (c + c_ve), c * tau / (c + c_ve)
+    t = r.t
+    p = 101325 + q * t / c - c_ve / (c * tau) * e_inf * (t - tau_e * (1 - np.exp(-t / tau_e)))
+    np.testing.assert_allclose(r["hose.A.p"], p, rtol=1e-5)
+    np.testing.assert_allclose(r["hose.B.p"], p, rtol=1e-5)
+    np.testing.assert_allclose(r["hose.p_wall_A"], r["hose.p_wall_B"], rtol=1e-5)
