@@ -40,8 +40,9 @@ One round:
    significantly from "off" (the 95 % interval excludes it); otherwise the
    loop stops. A candidate that fails these tests is not offered again; one
    that passes them but gains less than the winner is fitted again in the
-   next round, beside that round's best-ranked (the winner changes the
-   residual; a first-order evidence score can then miss what a fit finds);
+   next round, beside (not instead of) that round's best-ranked others (the
+   winner changes the residual; a first-order evidence score can then miss
+   what a fit finds);
 5. the backward step: an accepted effect whose final interval (after the
    later effects' joint refits) includes "off" is refitted out, and goes if
    the holdout cost rises by less than ``min_gain`` without it (the mirror
@@ -383,12 +384,13 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             evidence.sort(key=lambda ce: -ce[1])
             tried = []
             best = None
-            chosen = [(c, sc) for c, sc in evidence[:top_k] if sc >= min_evidence]
-            # last round's runners-up are fitted again whatever their evidence now (a
-            # first-order score can miss what a fit finds: after the hoses on dig_1m,
-            # the boom friction's probe no longer ranks it in the top three)
-            chosen += [(c, sc) for c, sc in evidence if c.name in runners_up and
-                       c.name not in {a.name for a, _ in chosen}]
+            # the best-ranked of the others, and last round's runners-up whatever their
+            # evidence now (a first-order score can miss what a fit finds: after the
+            # hoses on dig_1m, the boom friction's probe no longer ranks it in the top
+            # three); a runner-up takes none of the others' places
+            chosen = [(c, sc) for c, sc in evidence if c.name not in runners_up
+                      and sc >= min_evidence][:top_k]
+            chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
             t_fits = time.perf_counter()
             # the candidates are fitted side by side, one process each (a fit of one
             # parameter has a single Jacobian column: nothing to share out inside it)
