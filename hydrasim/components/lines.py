@@ -9,18 +9,40 @@ from hydrasim.components.base import HYDRAULIC, Component, Output, Param, Port, 
 
 
 @njit(cache=True)
+def creeping_wall(y, yp, res, w, n, s, c_ve, tau):
+    """The viscoelastic wall on node ``n`` (work index), its state ``s``: its
+    slow expansion follows the pressure with a lag, taking oil from the node."""
+    dpw = (w[n] - y[s]) / tau
+    res[s] = yp[s] - dpw
+    w[n + 1] -= c_ve * dpw
+
+
+#: the viscoelastic wall's parameters (volume and hose)
+WALL_PARAMS = (Param("viscoelastic_bulk_modulus", "Pa", float("inf"),
+                     "stiffness of the wall's slow (viscoelastic) expansion (inf: none)",
+                     "positive"),
+               Param("viscoelastic_time_constant", "s", 0.05,
+                     "time constant of the wall's slow expansion", "positive"))
+
+
+def wall_states(comp, ports) -> tuple:
+    """A creeping wall's own states, one per port, each starting at its
+    node's initial pressure; none without a viscoelastic modulus."""
+    if not math.isfinite(comp["viscoelastic_bulk_modulus"]):
+        return ()
+    return tuple(State(f"p_wall{suffix}", "Pa", "diff", 1e6,
+                       "pressure the wall has relaxed to", from_port=port)
+                 for port, suffix in ports)
+
+
+@njit(cache=True)
 def volume_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     w[n + 2] += P[0]
     w[n + 3] += P[1]
     w[I[2]] = w[n]
-    s = I[1]
-    if s >= 0:
-        # viscoelastic wall: its slow expansion follows the pressure with a lag
-        c_ve, tau = P[2], P[3]
-        dpw = (w[n] - y[s]) / tau
-        res[s] = yp[s] - dpw
-        w[n + 1] -= c_ve * dpw
+    if I[1] >= 0:
+        creeping_wall(y, yp, res, w, n, I[1], P[2], P[3])
 
 
 @register
@@ -48,21 +70,14 @@ class Volume(Component):
     ports = (Port("port", HYDRAULIC),)
     params = (Param("volume", "m^3", None, "volume", "positive"),
               Param("wall_bulk_modulus", "Pa", float("inf"), "wall stiffness", "positive"),
-              Param("viscoelastic_bulk_modulus", "Pa", float("inf"),
-                    "stiffness of the wall's slow (viscoelastic) expansion (inf: none)",
-                    "positive"),
-              Param("viscoelastic_time_constant", "s", 0.05,
-                    "time constant of the wall's slow expansion", "positive"),
+              *WALL_PARAMS,
               Param("p_init", "Pa", float("nan"), "initial pressure"))
     outputs = (Output("p", "Pa", "pressure"),)
     capacitive = ("port",)
     kernel = volume_kernel
 
     def validate(self):
-        self.states = ()
-        if math.isfinite(self["viscoelastic_bulk_modulus"]):
-            self.states = (State("p_wall", "Pa", "diff", 1e6, "pressure the wall has relaxed "
-                                 "to", from_port="port"),)
+        self.states = wall_states(self, (("port", ""),))
         return []
 
     def initial_states(self, fluid) -> list[float]:
@@ -95,15 +110,9 @@ def hose_kernel(t, y, yp, res, w, P, I):
     w[b + 1] += q
     w[o] = q
     s = I[2]
-    if s >= 0:
-        # viscoelastic wall at each end (as the volume's)
-        c_ve, tau = P[4], P[5]
-        dpa = (w[a] - y[s]) / tau
-        dpb = (w[b] - y[s + 1]) / tau
-        res[s] = yp[s] - dpa
-        res[s + 1] = yp[s + 1] - dpb
-        w[a + 1] -= c_ve * dpa
-        w[b + 1] -= c_ve * dpb
+    if s >= 0:                      # a viscoelastic wall at each end
+        creeping_wall(y, yp, res, w, a, s, P[4], P[5])
+        creeping_wall(y, yp, res, w, b, s + 1, P[4], P[5])
 
 
 @register
@@ -139,25 +148,17 @@ class Hose(Component):
                     "positive", no_limit=True),
               Param("loss_coefficient", "1", 0.0, "local (turbulent) loss coefficient zeta",
                     "nonnegative"),
-              Param("viscoelastic_bulk_modulus", "Pa", float("inf"),
-                    "stiffness of the wall's slow (viscoelastic) expansion (inf: none)",
-                    "positive"),
-              Param("viscoelastic_time_constant", "s", 0.05,
-                    "time constant of the wall's slow expansion", "positive"),
+              *WALL_PARAMS,
               Param("p_init", "Pa", float("nan"), "initial pressure"))
     outputs = (Output("q", "m^3/s", "flow A->B"),)
     capacitive = ("A", "B")
     kernel = hose_kernel
 
     def validate(self):
-        self.states = ()
-        if math.isfinite(self["viscoelastic_bulk_modulus"]):
-            self.states = tuple(State(f"p_wall_{e}", "Pa", "diff", 1e6, "pressure the wall "
-                                      f"at {e} has relaxed to", from_port=e) for e in "AB")
+        self.states = wall_states(self, (("A", "_A"), ("B", "_B")))
         return []
 
-    def initial_states(self, fluid) -> list[float]:
-        return [fluid.p_atm] * len(self.states)
+    initial_states = Volume.initial_states
 
     def node_initial(self):
         if math.isnan(self["p_init"]):
