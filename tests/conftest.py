@@ -53,3 +53,40 @@ def _recording_simulate(circuit, *a, **k):
 
 
 hydrasim.simulate = hydrasim.solve.simulate = _recording_simulate
+
+
+# The suite runs in two processes (pytest-xdist, ``-n 2`` in pyproject.toml):
+# each worker knows only what it simulated, so the workers hand their sets to the
+# controller, which checks the union at the session's end when the registry test
+# was run (the test itself skips on a worker, saying so).
+REGISTRY_TEST = "tests/test_zz_registry.py::test_every_registered_type_is_simulated_by_the_suite"
+_from_workers: set[str] = set()
+_registry_test_run = False
+
+
+def pytest_sessionfinish(session, exitstatus):
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:                     # on a worker: report to the controller
+        workeroutput["simulated_types"] = sorted(SIMULATED_TYPES)
+        return
+    if not _registry_test_run or len(_from_workers) < 5:
+        return                                       # not the whole suite (as the test)
+    from hydrasim.components import REGISTRY
+    missing = sorted(set(REGISTRY) - _from_workers)
+    if missing:
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_sep("=", f"FAILED {REGISTRY_TEST} (checked across the workers): "
+                                    f"component types no test simulates: {missing}", red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    _from_workers.update(getattr(node, "workeroutput", {}).get("simulated_types", []))
+
+
+def pytest_runtest_logreport(report):
+    global _registry_test_run
+    if report.nodeid == REGISTRY_TEST and report.when == "setup":
+        _registry_test_run = True

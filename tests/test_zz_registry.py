@@ -9,7 +9,10 @@ from hydrasim.components import REGISTRY
 from tests.conftest import SIMULATED_TYPES
 
 
-def test_every_registered_type_is_simulated_by_the_suite():
+def test_every_registered_type_is_simulated_by_the_suite(request):
+    if hasattr(request.config, "workerinput"):
+        pytest.skip("a worker of pytest-xdist: the controller checks the workers' union at "
+                    "the session's end (tests/conftest.py)")
     if len(SIMULATED_TYPES) < 5:
         pytest.skip("run the whole suite: this test reads what the other tests simulated")
     missing = sorted(set(REGISTRY) - SIMULATED_TYPES)

@@ -6,7 +6,10 @@ and cut the holdout NRMSE at least in half. The same for the deep-cut law's
 parts: digs made with the circuit's critical depth replayed by a circuit
 without one, digs made without surcharge replayed by one that declares
 Luengo's full surcharge, and digs made with its rake offset replayed by one
-without."""
+without. One round each (``max_effects=1``): what is checked is the first
+effect named, its value and the holdout; that the loop stops when nothing is
+missing is checked by the clean cases of test_diagnose.py (the second round
+took a quarter of these tests' time: 171 s against 128 s for the four)."""
 import math
 import shutil
 
@@ -54,7 +57,8 @@ def test_diagnose_refits_the_soil_a_dig_was_made_in(tmp_path):
     truth = {"soil.phi": math.radians(20.0)}
     fit = synthetic_dig(tmp_path, "dig_surface", truth, seed=1)
     hold = synthetic_dig(tmp_path, "dig_1m", truth, seed=2)
-    d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2, effects=SOIL_EFFECTS)
+    d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2, effects=SOIL_EFFECTS,
+                 max_effects=1)
     assert d.accepted and d.accepted[0] == "soil_friction(soil)", \
         [r.evidence[:3] for r in d.rounds]
     assert d.rounds[0].evidence[0][0] == "soil_friction(soil)"
@@ -81,7 +85,7 @@ def test_diagnose_finds_the_deep_cut_law(tmp_path, param, declared, winner):
     hold = synthetic_dig(tmp_path, "dig_2m", {}, seed=2)
     c = hydrasim.load_circuit(SOIL)
     c.component("soil").values[param] = declared
-    d = diagnose(c, [fit], [hold], workers=2, effects=DEEP_EFFECTS)
+    d = diagnose(c, [fit], [hold], workers=2, effects=DEEP_EFFECTS, max_effects=1)
     assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
     assert d.rounds[0].evidence[0][0] == winner
     k = len(d.params) - len(d.effects[0].params)
