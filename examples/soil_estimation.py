@@ -67,7 +67,7 @@ def main(argv=None):
         if law != "plain":
             label += f" (critical depth {fit.critical_depth:.3f} m, no surcharge"
             label += (f", rake offset {deg(fit.rake_offset)} deg)" if law == "rake" else ")")
-        maes = [np.mean(np.abs(fit.predict(g.with_rake_offset(fit.rake_offset), E.default_mask(g))
+        maes = [np.mean(np.abs(fit.predict(g, E.default_mask(g))
                                - g.force[E.default_mask(g)])) for g in digs.values()]
         print(f"- {label}: phi {deg(v[0])} +- {deg(s[0])} deg, delta {deg(v[1])} +- "
               f"{deg(s[1])} deg, c {v[2]:.0f} +- {s[2]:.0f} Pa, gamma {v[3]:.0f} +- {s[3]:.0f} "

@@ -101,14 +101,30 @@ def fit_params(circuit: Circuit, specs: dict[str, tuple[float, float] | None]) -
             if not (math.isfinite(nominal) and nominal > 0):
                 raise HydrasimError(
                     f"parameter {key}: its value is {nominal:g} {unit}, so no default range "
-                    f"(nominal / 10 .. x 10) exists; give bounds, e.g. --fit '{key}=0..1000 "
-                    f"{unit}', or in the circuit under calibration.parameters")
+                    f"(nominal / 10 .. x 10) exists; give bounds, e.g. --fit "
+                    f"'{key}={_suggested_range(circuit, ref.key)} {unit}', or in the circuit "
+                    "under calibration.parameters")
             bounds = (nominal / 10, nominal * 10)
         lo, hi = bounds
         if not math.isfinite(nominal) or not lo <= nominal <= hi:
             nominal = math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
         out.append(FitParam(ref, float(lo), float(hi), float(nominal), unit, tuple(refs[1:])))
     return out
+
+
+def _suggested_range(circuit, key: str) -> str:
+    """The range diagnose's effect library fits ``key`` in ("LOW..HIGH", in
+    the parameter's unit), or "LOW..HIGH" when no effect covers it."""
+    from hydrasim.diagnose.effects import candidates
+    try:
+        lib = candidates(circuit)
+    except HydrasimError:
+        lib = []
+    for c in lib:
+        for p in c.params:
+            if key in [r.key for r in p.refs]:
+                return f"{p.lo:.3g}..{p.hi:.3g}"
+    return "LOW..HIGH"
 
 
 def _declared_bounds(key, spec, unit):

@@ -192,7 +192,8 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
         vx[k], vz[k] = J @ qd[k]
     depth = terrain.depth(x, z)
     alpha = np.array([terrain_slope(terrain.x, terrain.z, xi) for xi in x])
-    rake = rake_angle(q.sum(axis=1), machine.tooth_angle, machine.rake_offset)
+    inc = inclination(q.sum(axis=1), machine.tooth_angle)
+    rake = np.clip(inc + machine.rake_offset, RAKE_MIN, RAKE_MAX)     # as rake_angle
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
                                            log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
@@ -209,8 +210,7 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
     return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, wrench["Fx"], wrench["Fz"],
-                       wrench["M"], power, machine.width, per_kg, machine.capacity,
-                       inclination(q.sum(axis=1), machine.tooth_angle))
+                       wrench["M"], power, machine.width, per_kg, machine.capacity, inc)
 
 
 def terrain_after(result, terrain: Terrain, linkage: str = "att") -> Terrain:

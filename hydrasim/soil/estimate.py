@@ -152,6 +152,15 @@ class FEEFit:
         return dict(zip(NAMES, self.values))
 
     def predict_wrench(self, geom, mask=None) -> np.ndarray:
+        """Tip wrench (fx, fz [N], moment [N m]) of the fitted law on ``geom``,
+        at the fit's own rake: the tooth's inclination plus ``rake_offset``
+        (``geom.with_rake_offset`` is applied here; it sets the rake from the
+        inclination, so a geometry already offset gives the same answer)."""
+        if self.rake_offset:
+            if geom.inclination is None:
+                raise ValueError("this fit has a rake offset: the dig geometry needs its "
+                                 "tooth inclination (make it with hydrasim.soil.dig.from_log)")
+            geom = geom.with_rake_offset(self.rake_offset)
         return model_wrench(geom, self.values, mask, self.critical_depth, self.surcharge)
 
     def predict(self, geom, mask=None) -> np.ndarray:
@@ -407,9 +416,8 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
         g = digs[names[k]]
         m = default_mask(g) & np.isfinite(g.fx) & np.isfinite(g.fz)
         f = g.force[m]
-        fitted_rake = g.with_rake_offset(fee.rake_offset) if rake else g   # the law's rake
         out.append(Prediction(names[k], int(m.sum()),
-                              float(np.mean(np.abs(fee.predict(fitted_rake, m) - f))),
+                              float(np.mean(np.abs(fee.predict(g, m) - f))),
                               float(np.mean(np.abs(emp.predict_force(g, m) - f))),
                               float(np.max(f)), fee))
     return out

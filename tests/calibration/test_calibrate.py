@@ -15,6 +15,7 @@ from hydrasim.calibration.replay import ParamRef
 from hydrasim.calibration.yaml_edit import calibrated_text
 from hydrasim.fielddata import read_log
 from tests.calibration.synthetic import CIRCUIT, make_log
+from tests.conftest import ROOT
 
 TRUTH = {"cyl.coulomb_friction": 800.0, "cyl.viscous_friction": 6000.0, "cyl.leakage": 3e-12}
 
@@ -117,6 +118,10 @@ def test_bad_requests_are_explained():
         ParamRef.parse("cly.leakage", c)
     with pytest.raises(HydrasimError, match="give bounds"):
         fit_params(c, {"cyl.piston_mass": None})           # nominal 0: no default range
+    # where the effect library covers the parameter, its range is the example
+    hoses = hydrasim.load_circuit(ROOT / "tests" / "diagnose" / "pump_lift_hoses.yaml")
+    with pytest.raises(HydrasimError, match=r"viscoelastic_bulk_modulus=5e\+07\.\.1e\+12 Pa"):
+        fit_params(hoses, {"hose_A.viscoelastic_bulk_modulus": None})     # inf: none
     with pytest.raises(HydrasimError, match="LOW < HIGH"):
         parse_bounds("10..1 N", "N")
     assert parse_bounds("0..2 kN", "N") == (0.0, 2000.0)
