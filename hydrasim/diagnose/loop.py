@@ -42,7 +42,14 @@ One round:
    that passes them but gains less than the winner is fitted again in the
    next round, beside (not instead of) that round's best-ranked others (the
    winner changes the residual; a first-order evidence score can then miss
-   what a fit finds);
+   what a fit finds). A close round (a runner-up gaining at least
+   ``lookahead``, default 0.8, of the winner's holdout gain) is followed one
+   round further on both: each is added on its own copy of the model, the
+   next round is run on each, and the branch whose next round ends with the
+   lower holdout cost is kept (its next round is not run again). The greedy
+   choice is not always the better path: on dig_1m held out the hoses'
+   viscoelasticity won round 1 by +43.0 % against the boom's friction's
+   +39.8 %, and after it no friction gained 3 %;
 5. the backward step: an accepted effect whose final interval (after the
    later effects' joint refits) includes "off" is refitted out, and goes if
    the holdout cost rises by less than ``min_gain`` without it (the mirror
@@ -51,6 +58,7 @@ One round:
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 import time
@@ -80,6 +88,9 @@ class Round:
     wall_fits: float = 0.0                            # [s] the candidates' fits
     probes: int = 0                                   # simulated probes
     stops: dict[str, tuple[int, int]] = field(default_factory=dict)   # dead stops: log, model
+    # a close round followed one round further on both branches: per branch its
+    # name, gain, the next round's winner and the holdout cost after it
+    lookahead: list[dict] = field(default_factory=list)
 
 
 @dataclass
@@ -259,13 +270,16 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
              max_effects: int = 3, top_k: int = 3, min_gain: float = 0.03,
              min_evidence: float = 0.02, workers: int | None = None,
              rtol: float | None = None, effects: list[str] | None = None,
-             coarse: float = 0.2) -> Diagnosis:
+             coarse: float = 0.2, lookahead: float = 0.8) -> Diagnosis:
     """Find, fit and add the effects the circuit lacks (see module docstring).
 
     ``baseline``: parameters calibrated first and refitted with every
     candidate; ``effects``: restrict the library to these effect names;
     ``coarse``: window [s] of the coarse fitting stage (see
-    :func:`~hydrasim.calibration.calibrate`)."""
+    :func:`~hydrasim.calibration.calibrate`); ``lookahead``: a round whose
+    runner-up gains at least this share of the winner's holdout gain is
+    followed one round further on both (module docstring, step 4; above 1:
+    never, the greedy loop)."""
     t0 = time.perf_counter()
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
@@ -292,162 +306,44 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         cost_hold = _cost(first[1]) if holdout else math.nan
         before_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
         before_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
-        accepted: list[Candidate] = []
-        rejected: set[str] = set()
-        rounds: list[Round] = []
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
-        gridded: set[str] = set()         # command delays already probed on the coarse grid
-        runners_up: set[str] = set()      # qualified last round, but lost to the winner
-        dropped: list[tuple[str, float]] = []
-        while len(accepted) < max_effects:
-            t_round = time.perf_counter()
-            sigs, lags, stops = _signatures(circuit, fit_logs, params, values, channels, rtol)
-            # probes and their reference run at the circuit's own tolerance (an effect's
-            # change is far above that solver error); fits run at rtol
-            bases = _base_runs(circuit, fit_logs, params, values, channels, probe_rtol)
-            e_probe = residual_pair(bases, coarse)
-            pool_c = [c for c in lib if c.name not in rejected and
-                      c.name not in {a.name for a in accepted}]
-            # timing effects make the cost multimodal (a delay of one ringing period fits
-            # the ringing again): they are probed on a grid, and the best point is the probe
-            jobs, owner = [], []
-            centres = sorted({round(v, 4) for v in lags.values() if v > 0})
-            sensor_probes = {}
-            for i, c in enumerate(pool_c):
-                if _idle(c, bases, circuit):
-                    continue                  # cannot act on these logs: evidence 0
-                grid = [c.probe]
-                if c.effect in SCANNED:
-                    # a coarse grid, and a fine one around the lags the signatures show
-                    near = centres if c.effect == "command_delay" else \
-                        [v for v in [lags.get(c.target, 0.0)] if v > 0]
-                    # a delay (simulated) gets the coarse grid once; later rounds start
-                    # from its best point (the probe) and the fine grids around the
-                    # current residual's lags
-                    vals = {round(float(c.probe[0]), 6)} if c.name in gridded else \
-                        set(np.round(np.linspace(0.0, SCANNED[c.effect], 11)[1:], 6))
-                    if c.effect == "command_delay":
-                        gridded.add(c.name)
-                    for m in near:
-                        vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
-                    grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
-                if c.effect.startswith("sensor_") and not (c.effect == "sensor_lag" and
-                                                           c.off[0] > 0):
-                    # a sensor effect acts on the simulated reading only: no new simulation
-                    # (a declared lag is in the base runs already: its refit is simulated)
-                    sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
-                                        for g in grid]
-                    continue
-                act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg)]
-                if not act:
-                    continue                  # acts on none of the logs: evidence 0
-                for g in grid:
-                    jobs.append((circuit, [fit_logs[k] for k in act], groups(params + c.params),
-                                 np.concatenate([values, g]), channels, probe_rtol))
-                    owner.append((i, g, act))
-            sims = list(pool.map(_probe_job, jobs)) if pool else [_probe_job(j) for j in jobs]
-            outs = []
-            for (_, _, act), sim in zip(owner, sims):
-                if sim is None:
-                    outs.append(None)
-                    continue
-                # the logs the candidate cannot act on keep the base run
-                mine = dict(zip(act, sim))
-                outs.append(residual_pair([(rp, mine.get(k, base)) for k, (rp, base)
-                                           in enumerate(bases)], coarse))
-            owner = [(i, g) for i, g, _ in owner]
-            for i, lst in sensor_probes.items():
-                for g, r in lst:
-                    owner.append((i, g))
-                    outs.append(r)
-            probes = [None] * len(pool_c)
-            for (i, g), r in zip(owner, outs):
-                if r is not None and (probes[i] is None or _cost(r[0]) < _cost(probes[i][0])):
-                    probes[i] = r
-                    pool_c[i].probe = list(g)
-            e, e_smooth = e_probe if e_probe is not None else (None, None)
-            evidence = []
-            for c, r in zip(pool_c, probes):
-                if r is None or e is None:
-                    evidence.append((c, 0.0))
-                    continue
-                # the better of the full residual and the one averaged over the coarse
-                # window (a stiffness or air probe shifts the ringing's phase: its full
-                # change is not along the residual even when its slow change is)
-                ts = _two_sided(c)
-                s, way = max(_score(r[0] - e, e, ts), _score(r[1] - e_smooth, e_smooth, ts))
-                if way < 0:               # the residual asks for the other direction
-                    c.probe = _mirrored(c)
-                evidence.append((c, s))
-            evidence.sort(key=lambda ce: -ce[1])
-            tried = []
-            best = None
-            # the best-ranked of the others, and last round's runners-up whatever their
-            # evidence now (a first-order score can miss what a fit finds: after the
-            # hoses on dig_1m, the boom friction's probe no longer ranks it in the top
-            # three); a runner-up takes none of the others' places
-            chosen = [(c, sc) for c, sc in evidence if c.name not in runners_up
-                      and sc >= min_evidence][:top_k]
-            chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
-            t_fits = time.perf_counter()
-            # the candidates are fitted side by side, one process each (a fit of one
-            # parameter has a single Jacobian column: nothing to share out inside it)
-            fit_jobs = [(circuit, fit_logs,
-                         params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
-                         channels, rtol, holdout, coarse,
-                         1 if pool and len(chosen) > 1 else workers,
-                         probe_rtol if _scanned_start(c) else None)
-                        for c, _ in chosen]
-            cals = list(pool.map(_fit_job, fit_jobs)) if pool and len(chosen) > 1 else \
-                [_fit_job(j) for j in fit_jobs]
-            for (c, score), cal in zip(chosen, cals):
-                k = len(c.params)
-                new_vals = cal.values[-k:]
-                new_ci = cal.ci95[-k:]
-                significant = all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
-                if holdout:
-                    gain = 1.0 - cal.holdout_cost_after / cost_hold
-                else:
-                    m = cal.n_effective
-                    aic_old = m * math.log(2 * cost_fit / cal.n_samples)
-                    aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
-                    gain = 1.0 - math.exp((aic_new - aic_old) / m)
-                entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
-                         "at_bound": [_at_bound(p, v) for p, v in zip(c.params, new_vals)],
-                         "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
-                         "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
-                         "gain": gain, "significant": significant, "wall": cal.wall,
-                         "cal": cal}
-                tried.append(entry)
-                if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
-                    best = (c, entry)
-            for t_ in tried:
-                # one that failed (no gain, or not told from "off") is not offered again;
-                # one that qualified but lost to a better one stays in the library: after
-                # the winner is in, the residual is another (on dig_1m held out, the
-                # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %)
-                if (best is None or t_["name"] != best[0].name) and \
-                        not (t_["significant"] and t_["gain"] >= min_gain):
-                    rejected.add(t_["name"])
-                t_["kept"] = t_["name"] not in rejected
-            runners_up = {t_["name"] for t_ in tried if t_["kept"] and
-                          (best is None or t_["name"] != best[0].name)}
-            rounds.append(Round(cost_fit, [(c.name, s) for c, s in evidence], [
-                {k: v for k, v in t_.items() if k != "cal"} for t_ in tried],
-                best[0].name if best else None, sigs, lags, t_fits - t_round,
-                time.perf_counter() - t_fits, len(jobs), stops))
+        ctx = _Context(circuit, fit_logs, holdout, channels, rtol, probe_rtol, coarse, pool,
+                       workers, top_k, min_gain, min_evidence, groups)
+        path = _Path(params, values, ci, cost_fit, cost_hold, [], set(), set(), set(), lib, [])
+        pending = None                    # a round already run for the chosen branch
+        while len(path.accepted) < max_effects:
+            rnd, best, tried = pending or _round(ctx, path)
+            pending = None
+            path.rounds.append(rnd)
             if best is None:
                 break
-            c, entry = best
-            cal = entry["cal"]
-            accepted.append(c)
-            params = [_with_nominal(p, v) for p, v in
-                      zip(params + c.params, cal.values)]
-            values, ci = cal.values, cal.ci95
-            cost_fit = cal.cost
-            cost_hold = cal.holdout_cost_after if holdout else math.nan
+            alt = _close_second(tried, best, lookahead) if holdout and \
+                len(path.accepted) + 1 < max_effects else None
+            if alt is None:
+                path.accept(*best, bool(holdout))
+                continue
+            # the round is close: follow the winner and the close second one round
+            # further each, and keep the branch whose next round ends lower on the
+            # holdout logs (on dig_1m the hoses, +43.0 %, against the boom friction,
+            # +39.8 %: the greedy choice led to the worse model)
+            branches = []
+            for c, entry in (best, alt):
+                b = path.branch()
+                b.accept(c, entry, True)
+                nxt = _round(ctx, b)
+                after = nxt[1][1]["holdout_cost"] if nxt[1] is not None else b.cost_hold
+                branches.append((after, c.name, b, nxt))
+            rnd.lookahead = [{"name": name, "gain": e["gain"], "next": nx[0].accepted,
+                              "holdout_cost": after}
+                             for (after, name, _, nx), (_, e) in zip(branches, (best, alt))]
+            after, name, chosen, nxt = min(branches, key=lambda x: x[0])
+            rnd.accepted = name
+            path, pending = chosen, nxt
+        accepted, params, values, ci = path.accepted, path.params, path.values, path.ci
+        cost_hold, rounds = path.cost_hold, path.rounds
+        dropped: list[tuple[str, float]] = []
         if holdout and accepted:
             def refit(ps):
                 return calibrate(circuit, fit_logs, ps, channels=channels, workers=workers,
@@ -462,6 +358,225 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped)
+
+
+@dataclass
+class _Context:
+    """What every round of one diagnosis shares."""
+    circuit: Circuit
+    fit_logs: list
+    holdout: list
+    channels: list | None
+    rtol: float
+    probe_rtol: float
+    coarse: float
+    pool: ProcessPoolExecutor | None
+    workers: int
+    top_k: int
+    min_gain: float
+    min_evidence: float
+    groups: object
+
+
+@dataclass
+class _Path:
+    """The model a diagnosis has reached: its parameters and values, the effects
+    accepted, the candidates struck off or kept as runners-up, the library
+    (whose probes the rounds move) and the rounds so far."""
+    params: list
+    values: np.ndarray
+    ci: np.ndarray
+    cost_fit: float
+    cost_hold: float
+    accepted: list
+    rejected: set
+    runners_up: set
+    gridded: set              # command delays already probed on the coarse grid
+    lib: list
+    rounds: list
+
+    def branch(self) -> "_Path":
+        """A copy to follow one choice without touching this one."""
+        return _Path(list(self.params), self.values.copy(), self.ci.copy(), self.cost_fit,
+                     self.cost_hold, list(self.accepted), set(self.rejected),
+                     set(self.runners_up), set(self.gridded), copy.deepcopy(self.lib),
+                     list(self.rounds))
+
+    def accept(self, c: Candidate, entry: dict, holdout: bool) -> None:
+        cal = entry["cal"]
+        self.accepted.append(c)
+        self.params = [_with_nominal(p, v) for p, v in zip(self.params + c.params, cal.values)]
+        self.values, self.ci = cal.values, cal.ci95
+        self.cost_fit = cal.cost
+        self.cost_hold = cal.holdout_cost_after if holdout else math.nan
+        self.runners_up.discard(c.name)
+
+
+def _close_second(tried: list[dict], best, share: float):
+    """The runner-up of a round (qualified: significant, and gaining at least
+    min_gain) whose holdout gain is at least ``share`` of the winner's, as
+    (candidate, entry); None if there is none."""
+    c_best, e_best = best
+    close = [t for t in tried if t["name"] != c_best.name and t["kept"] and
+             t["gain"] >= share * e_best["gain"]]
+    if not close:
+        return None
+    t = max(close, key=lambda t_: t_["gain"])
+    return t["cand"], t
+
+
+def _round(ctx: _Context, path: _Path):
+    """One round on ``path`` (module docstring, steps 1-4): the evidence, the
+    fits of the best-ranked candidates and of last round's runners-up, and the
+    verdicts. Strikes the failed candidates from the path's library and sets
+    its runners-up; accepts nothing. Returns (Round, best (candidate, entry)
+    or None, the fitted entries)."""
+    circuit, fit_logs, holdout, channels = ctx.circuit, ctx.fit_logs, ctx.holdout, ctx.channels
+    rtol, probe_rtol, coarse, pool, groups = ctx.rtol, ctx.probe_rtol, ctx.coarse, ctx.pool, \
+        ctx.groups
+    params, values, cost_fit, cost_hold = path.params, path.values, path.cost_fit, \
+        path.cost_hold
+    accepted, rejected, gridded, lib = path.accepted, path.rejected, path.gridded, path.lib
+    runners_up, top_k, min_gain, min_evidence, workers = path.runners_up, ctx.top_k, \
+        ctx.min_gain, ctx.min_evidence, ctx.workers
+    t_round = time.perf_counter()
+    sigs, lags, stops = _signatures(circuit, fit_logs, params, values, channels, rtol)
+    # probes and their reference run at the circuit's own tolerance (an effect's
+    # change is far above that solver error); fits run at rtol
+    bases = _base_runs(circuit, fit_logs, params, values, channels, probe_rtol)
+    e_probe = residual_pair(bases, coarse)
+    pool_c = [c for c in lib if c.name not in rejected and
+              c.name not in {a.name for a in accepted}]
+    # timing effects make the cost multimodal (a delay of one ringing period fits
+    # the ringing again): they are probed on a grid, and the best point is the probe
+    jobs, owner = [], []
+    centres = sorted({round(v, 4) for v in lags.values() if v > 0})
+    sensor_probes = {}
+    for i, c in enumerate(pool_c):
+        if _idle(c, bases, circuit):
+            continue                  # cannot act on these logs: evidence 0
+        grid = [c.probe]
+        if c.effect in SCANNED:
+            # a coarse grid, and a fine one around the lags the signatures show
+            near = centres if c.effect == "command_delay" else \
+                [v for v in [lags.get(c.target, 0.0)] if v > 0]
+            # a delay (simulated) gets the coarse grid once; later rounds start
+            # from its best point (the probe) and the fine grids around the
+            # current residual's lags
+            vals = {round(float(c.probe[0]), 6)} if c.name in gridded else \
+                set(np.round(np.linspace(0.0, SCANNED[c.effect], 11)[1:], 6))
+            if c.effect == "command_delay":
+                gridded.add(c.name)
+            for m in near:
+                vals |= set(np.round(m + np.arange(-4, 5) * 0.0025, 6))
+            grid = [[v] for v in sorted(vals) if 0 < v <= SCANNED[c.effect]]
+        if c.effect.startswith("sensor_") and not (c.effect == "sensor_lag" and
+                                                   c.off[0] > 0):
+            # a sensor effect acts on the simulated reading only: no new simulation
+            # (a declared lag is in the base runs already: its refit is simulated)
+            sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
+                                for g in grid]
+            continue
+        act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg)]
+        if not act:
+            continue                  # acts on none of the logs: evidence 0
+        for g in grid:
+            jobs.append((circuit, [fit_logs[k] for k in act], groups(params + c.params),
+                         np.concatenate([values, g]), channels, probe_rtol))
+            owner.append((i, g, act))
+    sims = list(pool.map(_probe_job, jobs)) if pool else [_probe_job(j) for j in jobs]
+    outs = []
+    for (_, _, act), sim in zip(owner, sims):
+        if sim is None:
+            outs.append(None)
+            continue
+        # the logs the candidate cannot act on keep the base run
+        mine = dict(zip(act, sim))
+        outs.append(residual_pair([(rp, mine.get(k, base)) for k, (rp, base)
+                                   in enumerate(bases)], coarse))
+    owner = [(i, g) for i, g, _ in owner]
+    for i, lst in sensor_probes.items():
+        for g, r in lst:
+            owner.append((i, g))
+            outs.append(r)
+    probes = [None] * len(pool_c)
+    for (i, g), r in zip(owner, outs):
+        if r is not None and (probes[i] is None or _cost(r[0]) < _cost(probes[i][0])):
+            probes[i] = r
+            pool_c[i].probe = list(g)
+    e, e_smooth = e_probe if e_probe is not None else (None, None)
+    evidence = []
+    for c, r in zip(pool_c, probes):
+        if r is None or e is None:
+            evidence.append((c, 0.0))
+            continue
+        # the better of the full residual and the one averaged over the coarse
+        # window (a stiffness or air probe shifts the ringing's phase: its full
+        # change is not along the residual even when its slow change is)
+        ts = _two_sided(c)
+        s, way = max(_score(r[0] - e, e, ts), _score(r[1] - e_smooth, e_smooth, ts))
+        if way < 0:               # the residual asks for the other direction
+            c.probe = _mirrored(c)
+        evidence.append((c, s))
+    evidence.sort(key=lambda ce: -ce[1])
+    tried = []
+    best = None
+    # the best-ranked of the others, and last round's runners-up whatever their
+    # evidence now (a first-order score can miss what a fit finds: after the
+    # hoses on dig_1m, the boom friction's probe no longer ranks it in the top
+    # three); a runner-up takes none of the others' places
+    chosen = [(c, sc) for c, sc in evidence if c.name not in runners_up
+              and sc >= min_evidence][:top_k]
+    chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
+    t_fits = time.perf_counter()
+    # the candidates are fitted side by side, one process each (a fit of one
+    # parameter has a single Jacobian column: nothing to share out inside it)
+    fit_jobs = [(circuit, fit_logs,
+                 params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
+                 channels, rtol, holdout, coarse,
+                 1 if pool and len(chosen) > 1 else workers,
+                 probe_rtol if _scanned_start(c) else None)
+                for c, _ in chosen]
+    cals = list(pool.map(_fit_job, fit_jobs)) if pool and len(chosen) > 1 else \
+        [_fit_job(j) for j in fit_jobs]
+    for (c, score), cal in zip(chosen, cals):
+        k = len(c.params)
+        new_vals = cal.values[-k:]
+        new_ci = cal.ci95[-k:]
+        significant = all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
+        if holdout:
+            gain = 1.0 - cal.holdout_cost_after / cost_hold
+        else:
+            m = cal.n_effective
+            aic_old = m * math.log(2 * cost_fit / cal.n_samples)
+            aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
+            gain = 1.0 - math.exp((aic_new - aic_old) / m)
+        entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
+                 "at_bound": [_at_bound(p, v) for p, v in zip(c.params, new_vals)],
+                 "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
+                 "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
+                 "gain": gain, "significant": significant, "wall": cal.wall,
+                 "cal": cal, "cand": c}
+        tried.append(entry)
+        if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
+            best = (c, entry)
+    for t_ in tried:
+        # one that failed (no gain, or not told from "off") is not offered again;
+        # one that qualified but lost to a better one stays in the library: after
+        # the winner is in, the residual is another (on dig_1m held out, the
+        # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %)
+        if (best is None or t_["name"] != best[0].name) and \
+                not (t_["significant"] and t_["gain"] >= min_gain):
+            rejected.add(t_["name"])
+        t_["kept"] = t_["name"] not in rejected
+    runners_up = {t_["name"] for t_ in tried if t_["kept"] and
+                  (best is None or t_["name"] != best[0].name)}
+    rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
+        {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
+        best[0].name if best else None, sigs, lags, t_fits - t_round,
+        time.perf_counter() - t_fits, len(jobs), stops)
+    path.runners_up = runners_up
+    return rounds_entry, best, tried
 
 
 def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain):

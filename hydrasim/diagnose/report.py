@@ -35,6 +35,13 @@ def text(d: Diagnosis) -> str:
                 why += f" (at its {edge[0]} bound: it may stand in for another effect)"
             out.append(f"  fitted {f['name']:30s} {vals}; holdout gain {100 * f['gain']:+.1f} %"
                        f"{why}: {verdict}")
+        if r.lookahead:
+            out.append("  close round: both followed one round further (holdout cost after "
+                       "their next round; the lower is kept):")
+            for b in r.lookahead:
+                mark = "kept" if b["name"] == r.accepted else "dropped"
+                out.append(f"    {b['name']:30s} (gain {100 * b['gain']:+.1f} %), then "
+                           f"{b['next'] or 'nothing'}: {b['holdout_cost']:.4g}: {mark}")
         if r.accepted is None:
             out.append("  nothing improves the holdout logs enough: stop")
         out.append(f"  ({r.wall_evidence:.1f} s for the evidence, {r.wall_fits:.1f} s for "

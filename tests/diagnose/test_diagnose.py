@@ -264,3 +264,66 @@ def test_a_command_effect_is_not_simulated_where_its_command_does_not_act():
         for col, y in base.items():
             np.testing.assert_array_equal(sim[col], y)
     assert _acts_on(lib["command_delay(arm.cmd)"], arm)
+
+
+def _scripted_rounds(script, calls):
+    """A stand-in for the loop's round: ``script`` maps the names accepted so
+    far to [(candidate, value, holdout cost)] fitted that round (the first
+    the best); every one qualifies. Records each call's accepted names."""
+    from types import SimpleNamespace
+    from hydrasim.diagnose.loop import Round
+
+    def fake(ctx, path):
+        done = tuple(c.name for c in path.accepted)
+        calls.append(done)
+        lib = {c.name: c for c in path.lib}
+        tried = []
+        for name, value, cost in script.get(done, []):
+            cal = SimpleNamespace(values=np.append(path.values, value), cost=1.0,
+                                  ci95=np.vstack([path.ci, [[0.5 * value, 2 * value]]]),
+                                  holdout_cost_after=cost)
+            tried.append({"name": name, "evidence": 0.5, "values": [value],
+                          "ci95": [[0.5 * value, 2 * value]], "units": [""],
+                          "at_bound": [""], "fit_cost": 1.0, "holdout_cost": cost,
+                          "gain": 1.0 - cost / path.cost_hold, "significant": True,
+                          "wall": 0.0, "cal": cal, "cand": lib[name], "kept": True})
+        best = (lib[tried[0]["name"]], tried[0]) if tried else None
+        path.runners_up = {t["name"] for t in tried[1:]}
+        rnd = Round(1.0, [(t["name"], 0.5) for t in tried],
+                    [{k: v for k, v in t.items() if k not in ("cal", "cand")} for t in tried],
+                    best[0].name if best else None, {}, {})
+        return rnd, best, tried
+    return fake
+
+
+def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypatch):
+    """Round 1's winner A (Coulomb friction, holdout cost to 0.57 of the
+    start) and its close second B (viscous friction, to 0.60): after A
+    nothing gains, after B the internal leakage C takes the cost to 0.48. The
+    loop follows both one round further and keeps B then C (the greedy loop
+    would stop at A); the branch's next round is not run again; the report
+    says which branch was kept and why. With a stricter ``lookahead`` the
+    round is not close: A alone."""
+    import hydrasim.diagnose.loop as loop
+    from hydrasim.diagnose.report import text
+    fit, hold = logs_with(tmp_path, {})
+    c = hydrasim.load_circuit(CIRCUIT)
+    start = loop._cost(loop._residual_job((c, [hold], [], np.array([]), None, 1e-7)))
+    A, B, C = "coulomb_friction(cyl)", "viscous_friction(cyl)", "internal_leakage(cyl)"
+    script = {(): [(A, 1500.0, 0.57 * start), (B, 2000.0, 0.60 * start)],
+              (B,): [(C, 1e-12, 0.48 * start)]}
+    calls = []
+    monkeypatch.setattr(loop, "_round", _scripted_rounds(script, calls))
+    d = diagnose(c, [fit], [hold], workers=1)
+    assert calls == [(), (A,), (B,), (B, C)]       # (B,) once: its round is kept, not rerun
+    assert d.accepted == [B, C]
+    assert [r.accepted for r in d.rounds] == [B, C, None]
+    look = d.rounds[0].lookahead
+    assert [b["name"] for b in look] == [A, B] and [b["next"] for b in look] == [None, C]
+    assert look[0]["holdout_cost"] == pytest.approx(0.57 * start)
+    assert look[1]["holdout_cost"] == pytest.approx(0.48 * start)
+    report = text(d)
+    assert "close round" in report and f"then {C}" in report and "kept" in report
+    calls.clear()
+    d = diagnose(c, [fit], [hold], workers=1, lookahead=0.99)   # B gains 0.93 of A's
+    assert calls == [(), (A,)] and d.accepted == [A] and not d.rounds[0].lookahead
