@@ -237,13 +237,16 @@ def cmd_diagnose(args) -> int:
     baseline = fit_params(circuit, specs) if specs else []
     folder = args.output or f"diagnose_{os.path.splitext(os.path.basename(args.circuit))[0]}"
     stem, _ = os.path.splitext(args.circuit)
+    if not args.lookahead >= 0:
+        raise HydrasimError(f"--lookahead {args.lookahead}: give a share of the winner's gain "
+                            ">= 0 (0.8: the default; 2: never look ahead)")
     improved = f"{stem}.diagnosed.yaml"
     inputs = [args.circuit] + list(args.logs) + list(args.holdout or [])
     guard_outputs([improved, os.path.join(folder, "report.md")], inputs)
     d = diagnose(circuit, logs, holdout, baseline=baseline,
                  effects=args.effects.split(",") if args.effects else None,
                  max_effects=args.max_effects, top_k=args.top_k, workers=args.workers,
-                 min_gain=args.min_gain)
+                 min_gain=args.min_gain, lookahead=args.lookahead)
     print(drep.text(d))
     os.makedirs(folder, exist_ok=True)
     rtol = min(float(circuit.settings.rtol), 1e-7)
@@ -563,6 +566,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "the whole library, see docs/diagnose.md)")
     dg.add_argument("--max-effects", type=int, default=3)
     dg.add_argument("--top-k", type=int, default=3, help="candidates fitted per round")
+    dg.add_argument("--lookahead", type=float, default=0.8, metavar="SHARE",
+                    help="a round whose runner-up gains at least SHARE of the winner's "
+                         "holdout gain is followed one round further on both; the branch "
+                         "ending lower on the holdout is kept (above 1: greedy)")
     dg.add_argument("--min-gain", type=float, default=0.03, help="holdout cost reduction an "
                     "effect must bring to be added (default 0.03)")
     dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

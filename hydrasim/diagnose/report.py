@@ -27,8 +27,11 @@ def text(d: Diagnosis) -> str:
         for f in r.fitted:
             vals = ", ".join(f"{v:.4g} [{a:.4g} .. {b:.4g}] {u}" for v, (a, b), u in
                              zip(f["values"], f["ci95"], f["units"]))
+            branched = {b["name"] for b in r.lookahead}
             verdict = "ACCEPTED" if f["name"] == r.accepted else (
-                "not added this round (another gains more)" if f.get("kept") else "rejected")
+                "not added this round (its branch ends higher, below)" if f["name"] in branched
+                else "not added this round (another gains more)" if f.get("kept")
+                else "rejected")
             why = "" if f["significant"] else " (interval includes 'off')"
             edge = [side for side in f.get("at_bound", []) if side]
             if edge:

@@ -324,6 +324,7 @@ def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypat
     assert look[1]["holdout_cost"] == pytest.approx(0.48 * start)
     report = text(d)
     assert "close round" in report and f"then {C}" in report and "kept" in report
+    assert "its branch ends higher" in report
     calls.clear()
     d = diagnose(c, [fit], [hold], workers=1, lookahead=0.99)   # B gains 0.93 of A's
     assert calls == [(), (A,)] and d.accepted == [A] and not d.rounds[0].lookahead
