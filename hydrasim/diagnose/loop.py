@@ -431,14 +431,16 @@ def _round(ctx: _Context, path: _Path):
     verdicts. Strikes the failed candidates from the path's library and sets
     its runners-up; accepts nothing. Returns (Round, best (candidate, entry)
     or None, the fitted entries)."""
+    # the shared settings
     circuit, fit_logs, holdout, channels = ctx.circuit, ctx.fit_logs, ctx.holdout, ctx.channels
-    rtol, probe_rtol, coarse, pool, groups = ctx.rtol, ctx.probe_rtol, ctx.coarse, ctx.pool, \
-        ctx.groups
-    params, values, cost_fit, cost_hold = path.params, path.values, path.cost_fit, \
-        path.cost_hold
+    rtol, probe_rtol, coarse = ctx.rtol, ctx.probe_rtol, ctx.coarse
+    pool, groups, workers = ctx.pool, ctx.groups, ctx.workers
+    top_k, min_gain, min_evidence = ctx.top_k, ctx.min_gain, ctx.min_evidence
+    # the path's model; the sets and the library are the path's own (changed here)
+    params, values = path.params, path.values
+    cost_fit, cost_hold = path.cost_fit, path.cost_hold
     accepted, rejected, gridded, lib = path.accepted, path.rejected, path.gridded, path.lib
-    runners_up, top_k, min_gain, min_evidence, workers = path.runners_up, ctx.top_k, \
-        ctx.min_gain, ctx.min_evidence, ctx.workers
+    runners_up = path.runners_up
     t_round = time.perf_counter()
     sigs, lags, stops = _signatures(circuit, fit_logs, params, values, channels, rtol)
     # probes and their reference run at the circuit's own tolerance (an effect's
