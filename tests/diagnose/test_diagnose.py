@@ -328,3 +328,12 @@ def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypat
     calls.clear()
     d = diagnose(c, [fit], [hold], workers=1, lookahead=0.99)   # B gains 0.93 of A's
     assert calls == [(), (A,)] and d.accepted == [A] and not d.rounds[0].lookahead
+
+
+def test_a_negative_lookahead_is_refused_on_the_command_line(capsys):
+    import hydrasim.cli as cli
+    log = ROOT / "data" / "excavator-field" / "boom_updown.csv"
+    assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
+                     "--lookahead", "-0.5"]) == 1
+    err = capsys.readouterr().err
+    assert "--lookahead -0.5" in err and ">= 0" in err and "Traceback" not in err
