@@ -334,11 +334,10 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                 b.accept(c, entry, True)
                 nxt = _round(ctx, b)
                 after = nxt[1][1]["holdout_cost"] if nxt[1] is not None else b.cost_hold
-                branches.append((after, c.name, b, nxt))
-            rnd.lookahead = [{"name": name, "gain": e["gain"], "next": nx[0].accepted,
-                              "holdout_cost": after}
-                             for (after, name, _, nx), (_, e) in zip(branches, (best, alt))]
-            after, name, chosen, nxt = min(branches, key=lambda x: x[0])
+                branches.append((after, c.name, entry["gain"], b, nxt))
+            rnd.lookahead = [{"name": name, "gain": gain, "next": nx[0].accepted,
+                              "holdout_cost": after} for after, name, gain, _, nx in branches]
+            after, name, _, chosen, nxt = min(branches, key=lambda x: x[0])
             rnd.accepted = name
             path, pending = chosen, nxt
         accepted, params, values, ci = path.accepted, path.params, path.values, path.ci

@@ -24,10 +24,10 @@ def text(d: Diagnosis) -> str:
         if stuck:
             out.append("  dead stops after moving, log / model (static friction stops a "
                        "motion dead, a viscous loss never): " + ", ".join(stuck))
+        branched = {b["name"] for b in r.lookahead}
         for f in r.fitted:
             vals = ", ".join(f"{v:.4g} [{a:.4g} .. {b:.4g}] {u}" for v, (a, b), u in
                              zip(f["values"], f["ci95"], f["units"]))
-            branched = {b["name"] for b in r.lookahead}
             verdict = "ACCEPTED" if f["name"] == r.accepted else (
                 "not added this round (its branch ends higher, below)" if f["name"] in branched
                 else "not added this round (another gains more)" if f.get("kept")

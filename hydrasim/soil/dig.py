@@ -193,7 +193,7 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     depth = terrain.depth(x, z)
     alpha = np.array([terrain_slope(terrain.x, terrain.z, xi) for xi in x])
     inc = inclination(q.sum(axis=1), machine.tooth_angle)
-    rake = np.clip(inc + machine.rake_offset, RAKE_MIN, RAKE_MAX)     # as rake_angle
+    rake = rake_angle(q.sum(axis=1), machine.tooth_angle, machine.rake_offset)
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
                                            log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
