@@ -6,9 +6,11 @@ in rad weigh alike), concatenated. Parameters are fitted in scaled
 coordinates: ``log(x)`` when the lower bound is positive (scale-like
 parameters), ``(x - lo) / (hi - lo)`` otherwise. Several starts (the nominal
 value and a Latin hypercube in the box) each run bounded trust-region least
-squares (scipy ``least_squares``) with forward-difference Jacobians whose
-columns are simulated in parallel processes (one replay per log and process,
-built once). The best start is reported with:
+squares (scipy ``least_squares``) with forward-difference Jacobians; every
+log of a residual and of each Jacobian column is one job of a process pool
+(:mod:`hydrasim.calibration.pool`: one replay per log and parameter set and
+process, built once); the starts run side by side, one thread each. The
+best start is reported with:
 
 - standard errors from the Jacobian at the optimum,
   ``cov = s^2 (J^T J)^-1``, ``s^2 = SSR / (m - n)``, with ``m`` replaced by
@@ -25,13 +27,14 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
+from hydrasim.calibration.pool import SimPool
 from hydrasim.calibration.replay import ParamRef, Replay, parse_bounds
 from hydrasim.circuit import Circuit
 from hydrasim.compare import metrics
@@ -70,7 +73,9 @@ class FitParam:
 
     def from_u(self, u):
         if self.log_scale:
-            return math.exp(u)
+            # an interval edge of a parameter the data cannot tell (standard error
+            # of hundreds of e-folds) is unbounded, not an overflow
+            return math.exp(u) if u < 709.0 else math.inf
         return self.lo + u * (self.hi - self.lo)
 
     def dx_du(self, x):
@@ -106,10 +111,37 @@ def fit_params(circuit: Circuit, specs: dict[str, tuple[float, float] | None]) -
                     "under calibration.parameters")
             bounds = (nominal / 10, nominal * 10)
         lo, hi = bounds
+        for r in refs:
+            fault = _range_fault(circuit, r, float(lo), float(hi))
+            if fault:
+                raise HydrasimError(f"parameter {key}: {fault}")
         if not math.isfinite(nominal) or not lo <= nominal <= hi:
             nominal = math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
         out.append(FitParam(ref, float(lo), float(hi), float(nominal), unit, tuple(refs[1:])))
     return out
+
+
+def _range_fault(circuit, ref: ParamRef, lo: float, hi: float) -> str:
+    """Why a fit range reaches values the component refuses (its parameter's
+    declared check: not negative, greater than zero, a fraction), or ''."""
+    if ref.virtual or ref.owner == "fluid":
+        return ""             # the fluid's own check runs with every value set
+    p = circuit.component(ref.owner).param(ref.name)
+    span = f"the range {lo:g}..{hi:g} {p.unit}"
+    if not lo <= hi:
+        return f"{span} is empty: give LOW..HIGH with LOW <= HIGH"
+    if p.check == "nonnegative" and lo < 0:
+        return f"{span} reaches below 0, and {ref.key} must not be negative; start it at 0"
+    if p.check == "positive" and lo <= 0:
+        v = ref.get(circuit)
+        eg = _suggested_range(circuit, ref.key)
+        if eg == "LOW..HIGH" and math.isfinite(v) and v > 0:
+            eg = f"{v / 10:.3g}..{v * 10:.3g}"
+        return (f"{span} reaches 0 or below, and {ref.key} must be greater than zero; "
+                f"start it above 0, e.g. {eg} {p.unit}")
+    if p.check == "fraction" and (lo < 0 or hi >= 1):
+        return f"{span} leaves [0, 1), and {ref.key} is a fraction"
+    return ""
 
 
 def _suggested_range(circuit, key: str) -> str:
@@ -203,13 +235,19 @@ class ReplaySet:
     normalised residual and the metrics at a parameter vector.
 
     ``groups``: per fitted parameter, the ParamRefs it sets (tied parameters
-    share a value)."""
+    share a value). ``pool``: a :class:`~hydrasim.calibration.pool.SimPool`
+    of the same circuit holding these logs: the runs go there, one job per
+    log (the replays here then only remember runs and normalise)."""
 
-    def __init__(self, circuit, logs, groups, channels=None, solver=None, rtol=None):
+    def __init__(self, circuit, logs, groups, channels=None, solver=None, rtol=None,
+                 pool: SimPool | None = None):
         refs = [r for g in groups for r in g]
         self.widths = [len(g) for g in groups]
         self.replays = [Replay(circuit, log, refs, channels, solver, rtol) for log in logs]
         self.last_error = None
+        if pool is not None and (pool.circuit is not circuit or pool.solver != solver):
+            raise ValueError("the pool replays another circuit or solver")
+        self.pool = pool
 
     def set_rtol(self, rtol) -> None:
         """The IDA tolerance of the next runs (the coarse stage runs looser)."""
@@ -220,30 +258,81 @@ class ReplaySet:
         """One value per ParamRef (tied parameters repeated)."""
         return [xi for xi, k in zip(x, self.widths) for _ in range(k)]
 
+    def runs_many(self, xs) -> list[list | str]:
+        """Per parameter vector of ``xs``: [(replay, simulated channels)], or
+        the message of the first log the model cannot run (every log of
+        every vector goes to the pool at once, if there is one)."""
+        xfs = [self.flat(x) for x in xs]
+        if self.pool is None:
+            out = []
+            for xf in xfs:
+                try:
+                    out.append([(rp, rp.run(xf)) for rp in self.replays])
+                except HydrasimError as exc:
+                    out.append(str(exc))
+            return out
+        jobs = []
+        for xf in xfs:
+            row = []
+            for rp in self.replays:
+                hit = rp.recall(xf)
+                if hit is None:
+                    rp.runs += 1
+                    hit = self.pool.submit(rp.log, rp.params, rp.requested, xf, rp.rtol)
+                row.append(hit)
+            jobs.append(row)
+        out = []
+        for xf, row in zip(xfs, jobs):
+            runs, error = [], None
+            for rp, hit in zip(self.replays, row):
+                if isinstance(hit, dict):
+                    runs.append((rp, hit))
+                    continue
+                status, sim = hit.result()
+                if status == "ok":
+                    rp.remember(xf, sim)
+                    runs.append((rp, sim))
+                elif error is None:
+                    error = sim
+            out.append(error if error is not None else runs)
+        return out
+
     def runs(self, x):
-        """[(replay, simulated channels)] at x."""
-        xf = self.flat(x)
-        return [(rp, rp.run(xf)) for rp in self.replays]
+        """[(replay, simulated channels)] at x (HydrasimError if the model
+        cannot run there)."""
+        if self.pool is None:
+            xf = self.flat(x)
+            return [(rp, rp.run(xf)) for rp in self.replays]
+        got = self.runs_many([x])[0]
+        if isinstance(got, str):
+            raise HydrasimError(got)
+        return got
 
     def residual(self, x, window: float = 0.0) -> np.ndarray | None:
         """Normalised residual at x (None if the model cannot run there: the
         reason is in ``last_error``); with ``window`` [s] > 0 each channel's
         residual is averaged over that window first (the coarse stage)."""
-        pair = self.residuals(x, window)
-        return None if pair is None else pair[window > 0]
+        return self.residual_many([x], window)[0]
+
+    def residual_many(self, xs, window: float = 0.0) -> list[np.ndarray | None]:
+        """:meth:`residual` at each of ``xs`` (run side by side in the pool)."""
+        return [None if pair is None else pair[window > 0]
+                for pair in self.residuals_many(xs, window)]
 
     def residuals(self, x, window: float) -> tuple[np.ndarray, np.ndarray] | None:
         """(full, averaged over ``window`` [s]) normalised residuals at x, from
         one simulation per log (None if the model cannot run there)."""
-        xf = self.flat(x)
-        runs = []
-        for rp in self.replays:
-            try:
-                runs.append((rp, rp.run(xf)))
-            except HydrasimError as exc:
-                self.last_error = str(exc)
-                return None
-        return residual_pair(runs, window)
+        return self.residuals_many([x], window)[0]
+
+    def residuals_many(self, xs, window: float) -> list:
+        out = []
+        for got in self.runs_many(xs):
+            if isinstance(got, str):
+                self.last_error = got
+                out.append(None)
+            else:
+                out.append(residual_pair(got, window))
+        return out
 
     def metrics(self, x) -> list:
         """R, RMSE, NRMSE, max error per log and channel at x (phase = log name)."""
@@ -256,21 +345,6 @@ class ReplaySet:
         return rows
 
 
-#: the ReplaySet of a pool worker process (built once by the pool's initializer)
-_WORKER: ReplaySet | None = None
-
-
-def _init_worker(circuit, logs, groups, channels, solver, rtol):
-    global _WORKER
-    _WORKER = ReplaySet(circuit, logs, groups, channels, solver, rtol)
-
-
-def _worker_residual(args):
-    params, u, window, rtol = args
-    _WORKER.set_rtol(rtol)
-    return _WORKER.residual([p.from_u(ui) for p, ui in zip(params, u)], window)
-
-
 #: relative cost decrease below which an iteration is not progress: the cost's own
 #: noise from the solver. Measured on the excavator (three free-air logs, arm
 #: friction near its fit, rtol 1e-7): successive costs 1e-5 apart in the parameter
@@ -280,11 +354,12 @@ def _worker_residual(args):
 FTOL = 1e-5
 
 
-def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int, pool=None,
+def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
            window: float = 0.0, ftol: float = None, h: float = 1e-3, secant: bool = False,
            rtol: float | None = None):
     """One bounded least-squares run from u0; the Jacobian's columns (forward
-    differences, step ``h`` in scaled coordinates) run in the pool if given.
+    differences, step ``h`` in scaled coordinates) run side by side in the
+    ReplaySet's pool, if it has one.
     Besides scipy's own tests it stops after two accepted steps in a row
     shorter than ``h`` in every coordinate: a step the finite-difference
     Jacobian cannot resolve is not progress (on the excavator's friction fits
@@ -311,12 +386,11 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
         state["n"] = len(r)
         return r
 
-    def local(args):
-        _, uu, w, _ = args
-        return rs.residual([p.from_u(ui) for p, ui in zip(params, uu)], w)
+    def physical(uu):
+        return [p.from_u(ui) for p, ui in zip(params, uu)]
 
     def fun(u):
-        r = checked(local((params, u, window, rtol)))
+        r = checked(rs.residual(physical(u), window))
         state["u"], state["r"] = np.array(u), r
         at = state["at"]
         if at is not None and np.max(np.abs(u - at)) < h and \
@@ -347,9 +421,7 @@ def _solve(rs: ReplaySet, params: list[FitParam], u0: np.ndarray, max_nfev: int,
                 d = h if u[j] + h <= hi[j] else -h          # stay inside the bounds
                 uj[j] += d
                 steps.append((uj, d))
-            jobs = [(params, uj, window, rtol) for uj, _ in steps]
-            cols = list(pool.map(_worker_residual, jobs)) if pool is not None else \
-                [local(j) for j in jobs]
+            cols = rs.residual_many([physical(uj) for uj, _ in steps], window)
             J = np.column_stack([(checked(rc) - r0) / d for rc, (_, d) in zip(cols, steps)])
         # scipy evaluates the Jacobian at every accepted point: the step since the last
         moved = None if state["at"] is None else np.abs(u - state["at"])
@@ -388,7 +460,8 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               max_nfev: int = 60, solver: str | None = None, seed: int = 0,
               rtol: float | None = None, holdout: list[Log] | None = None,
               coarse: float = 0.0, ftol: float | None = None,
-              coarse_rtol: float | None = None, report_start: bool = True) -> Calibration:
+              coarse_rtol: float | None = None, report_start: bool = True,
+              pool: SimPool | None = None) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -407,14 +480,31 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     ``report_start=False``: no cost and metrics at the start values (on the
     fit and the holdout logs: ``cost_before``, ``metrics_before``,
     ``holdout_before`` stay empty; diagnose scores its candidates by their
-    fitted costs only and saves the runs)."""
+    fitted costs only and saves the runs). ``pool``: a
+    :class:`~hydrasim.calibration.pool.SimPool` of this circuit holding the
+    logs and the holdout logs, to run in (diagnose shares one between the
+    fits it runs at once); without one, ``workers`` > 1 (default: one per
+    core) starts one for this fit."""
+    own = None
+    if pool is None and (workers or os.cpu_count() or 1) > 1:
+        pool = own = SimPool(circuit, list(logs) + list(holdout or []), solver, workers)
+    try:
+        return _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed,
+                          rtol, holdout, coarse, ftol, coarse_rtol, report_start, pool)
+    finally:
+        if own is not None:
+            own.shutdown()
+
+
+def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, rtol,
+               holdout, coarse, ftol, coarse_rtol, report_start, pool) -> Calibration:
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
         rtol = min(float(circuit.settings.rtol), 1e-7)
     if coarse_rtol is None:
         coarse_rtol = max(float(circuit.settings.rtol), rtol)
-    rs = ReplaySet(circuit, logs, refs, channels, solver, rtol)
+    rs = ReplaySet(circuit, logs, refs, channels, solver, rtol, pool)
     nominal = np.array([p.nominal for p in params])
     r0, before = None, []
     if report_start:
@@ -429,14 +519,17 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
         hi = np.array([p.u_bounds()[1] for p in params])
         lhs = qmc.LatinHypercube(d=len(params), seed=seed).random(starts - 1)
         u_starts += list(lo + lhs * (hi - lo))
-    workers = workers or os.cpu_count() or 1
-    if workers > 1:
-        with ProcessPoolExecutor(workers, initializer=_init_worker,
-                                 initargs=(circuit, logs, refs, channels, solver, rtol)) as ex:
-            outs = [_two_stage(rs, params, u, max_nfev, ex, coarse, ftol, coarse_rtol)
-                    for u in u_starts]
+    sets = [rs]
+    if pool is not None and pool.parallel and len(u_starts) > 1:
+        # the starts side by side, one thread and replay set each, their runs in the pool
+        sets += [ReplaySet(circuit, logs, refs, channels, solver, rtol, pool)
+                 for _ in u_starts[1:]]
+        with ThreadPoolExecutor(len(u_starts)) as threads:
+            outs = list(threads.map(
+                lambda su: _two_stage(su[0], params, su[1], max_nfev, coarse, ftol, coarse_rtol),
+                zip(sets, u_starts)))
     else:
-        outs = [_two_stage(rs, params, u, max_nfev, None, coarse, ftol, coarse_rtol)
+        outs = [_two_stage(rs, params, u, max_nfev, coarse, ftol, coarse_rtol)
                 for u in u_starts]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
@@ -451,11 +544,11 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
         corr = cov_u / np.outer(sd_u, sd_u)
     after = rs.metrics(x)
     starts_out = [(np.array([p.from_u(ui) for p, ui in zip(params, o[0])]), o[1]) for o in outs]
-    runs = sum(rp.runs for rp in rs.replays)
+    runs = sum(rp.runs for s_ in sets for rp in s_.replays)
     hold_before, hold_after = [], []
     hc_before = hc_after = math.nan
     if holdout:
-        hs = ReplaySet(circuit, holdout, refs, channels, solver, rtol)
+        hs = ReplaySet(circuit, holdout, refs, channels, solver, rtol, pool)
         if report_start:
             hold_before = hs.metrics(nominal)
             rb = hs.residual(nominal)
@@ -474,7 +567,7 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
 COARSE_H, COARSE_FTOL = 1e-2, 1e-4
 
 
-def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None, coarse_rtol=None):
+def _two_stage(rs, params, u, max_nfev, coarse, ftol=None, coarse_rtol=None):
     """The coarse stage (averaged residuals, at ``coarse_rtol``, Broyden
     updates: the excavator's friction fits converged linearly, each
     Gauss-Newton step with the local slope covering half of the remaining
@@ -482,9 +575,9 @@ def _two_stage(rs, params, u, max_nfev, pool, coarse, ftol=None, coarse_rtol=Non
     residuals, finite-difference Jacobians at the fit's rtol)."""
     fine_rtol = rs.replays[0].rtol
     if coarse > 0:
-        u = _solve(rs, params, u, max_nfev, pool, coarse, max(ftol or FTOL, COARSE_FTOL),
+        u = _solve(rs, params, u, max_nfev, coarse, max(ftol or FTOL, COARSE_FTOL),
                    h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[0]
-    return _solve(rs, params, u, max_nfev, pool, ftol=ftol, rtol=fine_rtol)
+    return _solve(rs, params, u, max_nfev, ftol=ftol, rtol=fine_rtol)
 
 
 def _uncertainty(J, r):

@@ -156,6 +156,7 @@ class Replay:
                 f"log {log.path} has no column {m!r} (channels.compare); columns present: "
                 f"{', '.join(log.columns)}", Location(log.path, 1)) for m in missing])
         self.channels: list[Channel] = chans
+        self.requested = list(channels) if channels else None     # as asked (a pool's job)
         self.t = log.t - log.t[0]
         self.measured = {c.column: log.column(c.column) for c in chans}
         self.nominal = np.array([p.get(self.circuit) for p in self.params])
@@ -223,26 +224,47 @@ class Replay:
                 packed = [float(x) for x in self.circuit.component(owner).pack(self.circuit.fluid)]
                 P[poff[r]:poff[r + 1]] = packed
 
-    def run(self, values=None) -> dict[str, np.ndarray]:
+    def recall(self, values) -> dict[str, np.ndarray] | None:
+        """The simulated channels of a run at ``values`` (and this tolerance)
+        among the last :data:`MEMO`, or None. Equal to within 1e-8 of each
+        value, not equal: scipy's bounded least squares moves a point on a
+        bound inside by 1e-10 of the scaled coordinate (1.2e-9 of the value
+        there), which changes the simulation far below its solver error."""
+        key = (self.rtol, *(float(v) for v in values))
+        for old in reversed(self._memo):
+            if old[0] == key[0] and len(old) == len(key) and \
+                    all(abs(a - b) <= MEMO_RTOL * max(abs(a), abs(b))
+                        for a, b in zip(old[1:], key[1:])):
+                self._memo.move_to_end(old)
+                channels, self.last_result = self._memo[old]
+                return {k: v.copy() for k, v in channels.items()}
+        return None
+
+    def remember(self, values, channels: dict[str, np.ndarray], result=None) -> None:
+        """Keep a run at ``values`` for :meth:`recall` (``result``: its
+        :class:`Result`, None when it ran in another process)."""
+        self._memo[(self.rtol, *(float(v) for v in values))] = (
+            {k: v.copy() for k, v in channels.items()}, result)
+        while len(self._memo) > MEMO:
+            self._memo.popitem(last=False)
+
+    def run(self, values=None, memo: bool = True) -> dict[str, np.ndarray]:
         """Simulated channels {log column: array on the log's time base}.
-        Values asked again (equal to within 1e-8 of each value, at the same
-        tolerance) within the last :data:`MEMO` runs are not simulated again:
-        a fit asks for the same point several times (the residual, then the
-        Jacobian's base point after a step the bounds cut to nothing, then the
-        metrics at the optimum; measured on an excavator friction fit: 5 of
-        its 12 fine-stage runs). Within 1e-8, not equal: scipy's bounded least
-        squares moves a point on a bound inside by 1e-10 of the scaled
-        coordinate (1.2e-9 of the value there), which changes the simulation
-        far below its solver error."""
+        Values asked again within the last :data:`MEMO` runs are not
+        simulated again (:meth:`recall`): a fit asks for the same point
+        several times (the residual, then the Jacobian's base point after a
+        step the bounds cut to nothing, then the metrics at the optimum;
+        measured on an excavator friction fit: 5 of its 12 fine-stage runs).
+        ``memo=False``: simulate these values, remember nothing (a pool
+        worker's replay serves many fits: a value within 1e-8 of another
+        fit's would get that run, and the result would hang on which jobs the
+        worker happened to run before)."""
         import hydrasim
+        if values is not None and memo:
+            hit = self.recall(values)
+            if hit is not None:
+                return hit
         if values is not None:
-            key = (self.rtol, *(float(v) for v in values))
-            for old in reversed(self._memo):
-                if old[0] == key[0] and all(abs(a - b) <= MEMO_RTOL * max(abs(a), abs(b))
-                                            for a, b in zip(old[1:], key[1:])):
-                    self._memo.move_to_end(old)
-                    channels, self.last_result = self._memo[old]
-                    return {k: v.copy() for k, v in channels.items()}
             self._apply(values)
         self.runs += 1
         result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
@@ -258,10 +280,8 @@ class Replay:
             if sn["lag"] > 0:
                 y = first_order_lag(self.t, y, sn["lag"])
             out[c.column] = sn["gain"] * y + sn["offset"]
-        if values is not None:
-            self._memo[key] = ({k: v.copy() for k, v in out.items()}, result)
-            while len(self._memo) > MEMO:
-                self._memo.popitem(last=False)
+        if values is not None and memo:
+            self.remember(values, out, result)
         return out
 
 

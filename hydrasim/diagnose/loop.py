@@ -16,7 +16,8 @@ One round:
    scores 1, an unrelated one 0); an effect that can act either way (its
    "off" value inside its bounds: a gain, a stiffness, a refitted declared
    value) scores ``(d.e)^2 / (|d|^2 |e|^2)`` and is then fitted from the
-   probe mirrored through "off". Probes run in parallel processes; timing
+   probe mirrored through "off". Probes run in the diagnosis's process
+   pool (:mod:`hydrasim.calibration.pool`), one log per job; timing
    effects (command delay, sensor lag), whose cost is multimodal (a delay of
    one ringing period fits the ringing again), are probed on a coarse grid
    and a fine one (2.5 ms) around the lags the residual signatures show
@@ -27,7 +28,8 @@ One round:
 3. the best-ranked candidates are each **fitted** (their parameters plus the
    baseline's and the accepted effects', jointly; a one-parameter candidate
    from the best point of a scan across its bounds, :func:`_scan_start`) on
-   the fit logs and **scored on the holdout logs** (every fit first on residuals averaged over
+   the fit logs, side by side (one thread each, their runs one log per job
+   in the same pool), and **scored on the holdout logs** (every fit first on residuals averaged over
    0.2 s, then on the full ones: ringing makes the full cost multimodal in
    stiffness- and timing-like parameters, and on the excavator a friction
    fit without the coarse stage stopped at another minimum, 10.1 instead of
@@ -62,16 +64,16 @@ import copy
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate, residual_pair
+from hydrasim.calibration.pool import SimPool
 from hydrasim.circuit import Circuit
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import dead_stops, is_position, signature, strongest
-from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import Log
 
 
@@ -141,25 +143,6 @@ def _faded(effects, ci95, k0: int) -> list[int]:
 SCANNED = {"command_delay": 0.3, "sensor_lag": 0.2}
 
 
-def _residual_job(args):
-    circuit, logs, groups, values, channels, rtol, *window = args
-    rs = ReplaySet(circuit, logs, groups, channels, None, rtol)
-    if window and window[0] > 0:       # (full, averaged over the window)
-        return rs.residuals(values, window[0])
-    return rs.residual(values)
-
-
-def _probe_job(args):
-    """Simulated channels of each of the logs ([{column: array}], None if the
-    model cannot run there)."""
-    circuit, logs, groups, values, channels, rtol = args
-    rs = ReplaySet(circuit, logs, groups, channels, None, rtol)
-    try:
-        return [sim for _, sim in rs.runs(values)]
-    except HydrasimError:
-        return None
-
-
 def _acts_on(c: Candidate, log: Log) -> bool:
     """False where candidate c cannot change log's replay at all: a delay of
     a command that is constant in the log, a gain on one that is zero
@@ -179,34 +162,35 @@ def _acts_on(c: Candidate, log: Log) -> bool:
 SCAN_POINTS = 9
 
 
-def _scan_start(circuit, logs, ps, channels, rtol, coarse) -> list[FitParam]:
+def _scan_start(circuit, logs, ps, channels, rtol, coarse, pool=None) -> list[FitParam]:
     """The global stage of a one-parameter candidate: its averaged cost (the
     coarse stage's objective, at the probes' tolerance) on a grid across its
     bounds, log-spaced for a scale-like parameter; the fit starts from the
     best point. On the excavator the arm's viscous friction, probed at 1 %
     of its range, wants the top of it: from the probe the fit crept there
-    in Gauss-Newton steps of half the remaining way (540 replays, 159 s)."""
+    in Gauss-Newton steps of half the remaining way (540 replays, 159 s).
+    The grid's runs go to ``pool`` (a SimPool) at once."""
     cand = ps[-1]
     lo, hi = cand.lo, cand.hi
     grid = np.geomspace(lo, hi, SCAN_POINTS) if cand.log_scale else \
         np.linspace(lo, hi, SCAN_POINTS)
-    rs = ReplaySet(circuit, logs, [p.refs for p in ps], channels, None, rtol)
+    rs = ReplaySet(circuit, logs, [p.refs for p in ps], channels, None, rtol, pool)
     base = [p.nominal for p in ps[:-1]]
     best = (math.inf, cand.nominal)
-    for v in [cand.nominal, *grid]:
-        r = rs.residual(base + [float(v)], coarse)
+    points = [cand.nominal, *grid]
+    for v, r in zip(points, rs.residual_many([base + [float(v)] for v in points], coarse)):
         if r is not None and 0.5 * float(r @ r) < best[0]:
             best = (0.5 * float(r @ r), float(v))
     return ps[:-1] + [replace(cand, nominal=best[1])]
 
 
-def _fit_job(args):
-    circuit, logs, ps, channels, rtol, holdout, coarse, workers, scan_rtol = args
+def _fit(circuit, logs, ps, channels, rtol, holdout, coarse, pool, scan_rtol):
+    """One candidate's fit (from its scan if ``scan_rtol``), its runs in ``pool``."""
     t0 = time.perf_counter()
     if scan_rtol is not None:
-        ps = _scan_start(circuit, logs, ps, channels, scan_rtol, coarse)
-    cal = calibrate(circuit, logs, ps, channels=channels, workers=workers, rtol=rtol,
-                    holdout=holdout, coarse=coarse, report_start=False)
+        ps = _scan_start(circuit, logs, ps, channels, scan_rtol, coarse, pool)
+    cal = calibrate(circuit, logs, ps, channels=channels, rtol=rtol, holdout=holdout,
+                    coarse=coarse, report_start=False, pool=pool)
     cal.wall = time.perf_counter() - t0          # the scan included
     return cal
 
@@ -288,29 +272,29 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     params = list(baseline or [])
     values = np.array([p.nominal for p in params], float)
     ci = np.zeros((len(params), 2))
-    if params:
-        cal = calibrate(circuit, fit_logs, params, channels=channels, workers=workers, rtol=rtol)
-        values, ci = cal.values, cal.ci95
-        params = [_with_nominal(p, v) for p, v in zip(params, values)]
-    start_params, start_values = list(params), np.array(values)
     groups = lambda ps: [p.refs for p in ps]          # noqa: E731
-    pool = ProcessPoolExecutor(workers) if workers > 1 else None
-    run = (lambda jobs: list(pool.map(_residual_job, jobs))) if pool else \
-        (lambda jobs: [_residual_job(j) for j in jobs])
+    # every simulation of the diagnosis, one log per job, on every core
+    pool = SimPool(circuit, list(fit_logs) + list(holdout), None, workers)
     try:
-        first = run([(circuit, fit_logs, groups(params), values, channels, rtol, coarse)] +
-                    ([(circuit, holdout, groups(params), values, channels, rtol)]
-                     if holdout else []))
-        e, e_smooth = first[0] if first[0] is not None else (None, None)
-        cost_fit = _cost(e)
-        cost_hold = _cost(first[1]) if holdout else math.nan
-        before_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
-        before_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
+        if params:
+            cal = calibrate(circuit, fit_logs, params, channels=channels, rtol=rtol, pool=pool)
+            values, ci = cal.values, cal.ci95
+            params = [_with_nominal(p, v) for p, v in zip(params, values)]
+        start_params, start_values = list(params), np.array(values)
+        fit_rs = ReplaySet(circuit, fit_logs, groups(params), channels, None, rtol, pool)
+        cost_fit = _cost(fit_rs.residual(values))
+        cost_hold = math.nan
+        before_hold = []
+        if holdout:
+            hold_rs = ReplaySet(circuit, holdout, groups(params), channels, None, rtol, pool)
+            cost_hold = _cost(hold_rs.residual(values))
+            before_hold = hold_rs.metrics(values)
+        before_fit = fit_rs.metrics(values)
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
         ctx = _Context(circuit, fit_logs, holdout, channels, rtol, probe_rtol, coarse, pool,
-                       workers, top_k, min_gain, min_evidence, groups)
+                       top_k, min_gain, min_evidence, groups)
         path = _Path(params, values, ci, cost_fit, cost_hold, [], set(), set(), set(), lib, [])
         pending = None                    # a round already run for the chosen branch
         while len(path.accepted) < max_effects:
@@ -345,16 +329,15 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         dropped: list[tuple[str, float]] = []
         if holdout and accepted:
             def refit(ps):
-                return calibrate(circuit, fit_logs, ps, channels=channels, workers=workers,
-                                 rtol=rtol, holdout=holdout, coarse=coarse, report_start=False)
+                return calibrate(circuit, fit_logs, ps, channels=channels, rtol=rtol,
+                                 holdout=holdout, coarse=coarse, report_start=False, pool=pool)
             accepted, params, values, ci, cost_hold, gone = _backward(
                 accepted, params, values, ci, cost_hold, len(start_params), refit, min_gain)
             dropped.extend(gone)
-        after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol)
-        after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol)
+        after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol, pool)
+        after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol, pool)
     finally:
-        if pool:
-            pool.shutdown()
+        pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped)
 
@@ -369,8 +352,7 @@ class _Context:
     rtol: float
     probe_rtol: float
     coarse: float
-    pool: ProcessPoolExecutor | None
-    workers: int
+    pool: SimPool
     top_k: int
     min_gain: float
     min_evidence: float
@@ -433,7 +415,7 @@ def _round(ctx: _Context, path: _Path):
     # the shared settings
     circuit, fit_logs, holdout, channels = ctx.circuit, ctx.fit_logs, ctx.holdout, ctx.channels
     rtol, probe_rtol, coarse = ctx.rtol, ctx.probe_rtol, ctx.coarse
-    pool, groups, workers = ctx.pool, ctx.groups, ctx.workers
+    pool, groups = ctx.pool, ctx.groups
     top_k, min_gain, min_evidence = ctx.top_k, ctx.min_gain, ctx.min_evidence
     # the path's model; the sets and the library are the path's own (changed here)
     params, values = path.params, path.values
@@ -481,16 +463,21 @@ def _round(ctx: _Context, path: _Path):
         act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg)]
         if not act:
             continue                  # acts on none of the logs: evidence 0
+        gs = groups(params + c.params)
+        refs = [r for g_ in gs for r in g_]
         for g in grid:
-            jobs.append((circuit, [fit_logs[k] for k in act], groups(params + c.params),
-                         np.concatenate([values, g]), channels, probe_rtol))
+            xf = [v for v, g_ in zip(np.concatenate([values, g]), gs) for _ in g_]
+            # one job per log the candidate acts on
+            jobs.append([pool.submit(fit_logs[k], refs, channels, xf, probe_rtol)
+                         for k in act])
             owner.append((i, g, act))
-    sims = list(pool.map(_probe_job, jobs)) if pool else [_probe_job(j) for j in jobs]
     outs = []
-    for (_, _, act), sim in zip(owner, sims):
-        if sim is None:
-            outs.append(None)
+    for (_, _, act), futs in zip(owner, jobs):
+        got = [f.result() for f in futs]
+        if any(status != "ok" for status, _ in got):
+            outs.append(None)         # the model cannot run with this probe
             continue
+        sim = [out for _, out in got]
         # the logs the candidate cannot act on keep the base run
         mine = dict(zip(act, sim))
         outs.append(residual_pair([(rp, mine.get(k, base)) for k, (rp, base)
@@ -530,16 +517,19 @@ def _round(ctx: _Context, path: _Path):
               and sc >= min_evidence][:top_k]
     chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
     t_fits = time.perf_counter()
-    # the candidates are fitted side by side, one process each (a fit of one
-    # parameter has a single Jacobian column: nothing to share out inside it)
+    # the candidates are fitted side by side, one thread each, their runs one log
+    # per job in the shared pool (one process per fit left a core idle for the
+    # last third of a round: three fits on two cores)
     fit_jobs = [(circuit, fit_logs,
                  params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
-                 channels, rtol, holdout, coarse,
-                 1 if pool and len(chosen) > 1 else workers,
+                 channels, rtol, holdout, coarse, pool,
                  probe_rtol if _scanned_start(c) else None)
                 for c, _ in chosen]
-    cals = list(pool.map(_fit_job, fit_jobs)) if pool and len(chosen) > 1 else \
-        [_fit_job(j) for j in fit_jobs]
+    if pool.parallel and len(chosen) > 1:
+        with ThreadPoolExecutor(len(chosen)) as threads:
+            cals = list(threads.map(lambda j: _fit(*j), fit_jobs))
+    else:
+        cals = [_fit(*j) for j in fit_jobs]
     for (c, score), cal in zip(chosen, cals):
         k = len(c.params)
         new_vals = cal.values[-k:]
@@ -657,10 +647,11 @@ def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:
             c.probe = [0.02 * span]
 
 
-def _metrics_of(circuit, logs, params, values, channels, rtol):
+def _metrics_of(circuit, logs, params, values, channels, rtol, pool):
     if not logs:
         return []
-    return ReplaySet(circuit, logs, [p.refs for p in params], channels, None, rtol).metrics(values)
+    return ReplaySet(circuit, logs, [p.refs for p in params], channels, None, rtol,
+                     pool).metrics(values)
 
 
 def _signatures(circuit, logs, params, values, channels, rtol):

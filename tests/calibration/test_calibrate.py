@@ -122,6 +122,12 @@ def test_bad_requests_are_explained():
     hoses = hydrasim.load_circuit(ROOT / "tests" / "diagnose" / "pump_lift_hoses.yaml")
     with pytest.raises(HydrasimError, match=r"viscoelastic_bulk_modulus=5e\+07\.\.1e\+12 Pa"):
         fit_params(hoses, {"hose_A.viscoelastic_bulk_modulus": None})     # inf: none
+    # a range the component would refuse: a negative leakage, a bore of 0
+    with pytest.raises(HydrasimError, match="cyl.leakage must not be negative; start it at 0"):
+        fit_params(c, {"cyl.leakage": (-1e-12, 1e-11)})
+    with pytest.raises(HydrasimError, match=r"must be greater than zero; start it above 0, "
+                                            r"e\.g\. 0\.\d+\.\.\d"):
+        fit_params(c, {"cyl.bore": (0.0, 0.2)})
     with pytest.raises(HydrasimError, match="LOW < HIGH"):
         parse_bounds("10..1 N", "N")
     assert parse_bounds("0..2 kN", "N") == (0.0, 2000.0)

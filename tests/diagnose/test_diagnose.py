@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import hydrasim
+from hydrasim.calibration.fit import ReplaySet
 from hydrasim.diagnose import diagnose
 from hydrasim.fielddata import read_log
 from tests.calibration.synthetic import command, command_b, make_log
@@ -308,7 +309,7 @@ def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypat
     from hydrasim.diagnose.report import text
     fit, hold = logs_with(tmp_path, {})
     c = hydrasim.load_circuit(CIRCUIT)
-    start = loop._cost(loop._residual_job((c, [hold], [], np.array([]), None, 1e-7)))
+    start = loop._cost(ReplaySet(c, [hold], [], None, None, 1e-7).residual(np.array([])))
     A, B, C = "coulomb_friction(cyl)", "viscous_friction(cyl)", "internal_leakage(cyl)"
     script = {(): [(A, 1500.0, 0.57 * start), (B, 2000.0, 0.60 * start)],
               (B,): [(C, 1e-12, 0.48 * start)]}
@@ -337,3 +338,17 @@ def test_a_negative_lookahead_is_refused_on_the_command_line(capsys):
                      "--lookahead", "-0.5"]) == 1
     err = capsys.readouterr().err
     assert "--lookahead -0.5" in err and ">= 0" in err and "Traceback" not in err
+
+
+def test_a_diagnosis_on_two_cores_is_the_diagnosis_on_one(tmp_path):
+    """Every run of a diagnosis is a job of its pool (fits side by side in
+    threads): which worker runs which job must not change a bit of the
+    answer. The open-centre bypass case, on one process and on two."""
+    truth = OC_CASES["valve_bypass"][0]
+    fit, hold = logs_with(tmp_path, truth, OC, LINE_TRACES)
+    one = diagnose(hydrasim.load_circuit(OC), [fit], [hold], workers=1)
+    two = diagnose(hydrasim.load_circuit(OC), [fit], [hold], workers=2)
+    assert one.accepted and one.accepted == two.accepted
+    assert np.array_equal(one.values, two.values)
+    assert [r.evidence for r in one.rounds] == [r.evidence for r in two.rounds]
+    assert [m.nrmse for m in one.after_holdout] == [m.nrmse for m in two.after_holdout]

@@ -1,0 +1,131 @@
+"""Replays of field logs run in worker processes, one log per job.
+
+Calibration and ``diagnose`` spend their time in simulations of one circuit
+replaying a few logs with many parameter values. A :class:`SimPool` holds
+that circuit and those logs in every worker (sent once, when the pool
+starts); a job names a log, the parameters set (:class:`ParamRef` s, tied
+ones repeated), their values, the compared channels and the IDA tolerance,
+and returns the simulated channels on the log's time base. Each worker keeps
+the :class:`Replay` s it built (the circuit driven by the log, assembled
+once) for the next jobs on the same log and parameters.
+
+One log per job, not one parameter vector per job: a fit's residual needs
+every log, its Jacobian every log at every column, and several fits run at
+once in ``diagnose``; jobs this small keep every core busy until the last
+fit ends (three fits on two cores, one process each, left one core idle for
+a third of each round).
+
+With ``workers=1`` the jobs run in this process, one after another (the
+same code, the same results).
+"""
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+from concurrent.futures import Future, ProcessPoolExecutor
+
+from hydrasim.calibration.replay import ParamRef, Replay
+from hydrasim.circuit import Circuit
+from hydrasim.errors import HydrasimError
+from hydrasim.fielddata import Log
+
+#: Replays a worker keeps (a replay is a copy of the circuit and its assembled
+#: model, about 35 ms to build against 0.3-1 s a run): enough for the fits of a
+#: diagnose round (four fits, their scans and holdout logs); the evidence's
+#: probes (some 90 parameter sets a round) are built again, as before the pool
+KEEP = 48
+
+
+class _Runner:
+    """Builds, keeps and runs the Replays of one process."""
+
+    def __init__(self, circuit: Circuit, logs: list[Log], solver: str | None):
+        self.circuit, self.logs, self.solver = circuit, logs, solver
+        self.replays: OrderedDict = OrderedDict()
+        self.lock = threading.Lock()
+
+    def run(self, job):
+        """("ok", {column: simulated}) or ("error", message) of one job."""
+        log_id, refs, channels, values, rtol = job
+        key = (log_id, refs, channels)
+        with self.lock:
+            try:
+                rp = self.replays.get(key)
+                if rp is None:
+                    rp = Replay(self.circuit, self.logs[log_id], list(refs),
+                                list(channels) if channels else None, self.solver, rtol)
+                    self.replays[key] = rp
+                    while len(self.replays) > KEEP:
+                        self.replays.popitem(last=False)
+                self.replays.move_to_end(key)
+                rp.rtol = rtol
+                out = rp.run(list(values), memo=False)
+                rp.last_result = None         # every trace of the run: not kept
+                return "ok", out
+            except HydrasimError as exc:
+                return "error", str(exc)
+
+
+_RUNNER: _Runner | None = None          # the runner of a worker process
+
+
+def _init_worker(circuit, logs, solver):
+    global _RUNNER
+    _RUNNER = _Runner(circuit, logs, solver)
+
+
+def _run_job(job):
+    return _RUNNER.run(job)
+
+
+class SimPool:
+    """Worker processes replaying ``logs`` of ``circuit`` (``workers``:
+    default one per core; 1 runs the jobs in this process). Use as a context
+    manager, or call :meth:`shutdown`."""
+
+    def __init__(self, circuit: Circuit, logs: list[Log], solver: str | None = None,
+                 workers: int | None = None):
+        self.circuit = circuit
+        self.logs = list(logs)
+        self.solver = solver
+        self.workers = workers or os.cpu_count() or 1
+        if self.workers > 1:
+            self._ex = ProcessPoolExecutor(self.workers, initializer=_init_worker,
+                                           initargs=(circuit, self.logs, solver))
+            self._local = None
+        else:
+            self._ex, self._local = None, _Runner(circuit, self.logs, solver)
+
+    @property
+    def parallel(self) -> bool:
+        return self._ex is not None
+
+    def index(self, log: Log) -> int:
+        """The pool's number of ``log`` (the same object the pool was given)."""
+        for i, lg in enumerate(self.logs):
+            if lg is log:
+                return i
+        raise ValueError(f"log {log.name!r} is not one of this pool's logs")
+
+    def submit(self, log: Log, refs: list[ParamRef], channels: list[str] | None,
+               values, rtol: float | None) -> Future:
+        """One replay of ``log`` with ``refs`` set to ``values`` (one value per
+        ref); the future's result is ("ok", channels) or ("error", message)."""
+        job = (self.index(log), tuple(refs), tuple(channels) if channels else None,
+               [float(v) for v in values], rtol)
+        if self._ex is not None:
+            return self._ex.submit(_run_job, job)
+        f = Future()
+        f.set_result(self._local.run(job))
+        return f
+
+    def shutdown(self) -> None:
+        if self._ex is not None:
+            self._ex.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.shutdown()

@@ -1,0 +1,95 @@
+"""The replay pool (hydrasim/calibration/pool.py): a run in a worker process
+is the run in this process, a failed run comes back as its message, a fit
+through a shared pool is the fit without one, and starts side by side are
+the starts one after another."""
+import numpy as np
+import pytest
+
+import hydrasim
+from hydrasim import HydrasimError
+from hydrasim.calibration import Replay, calibrate, fit_params
+from hydrasim.calibration.fit import ReplaySet
+from hydrasim.calibration.pool import SimPool
+from hydrasim.calibration.replay import ParamRef
+from hydrasim.fielddata import read_log
+from tests.calibration.synthetic import CIRCUIT, make_log
+
+TRUTH = {"cyl.coulomb_friction": 800.0, "cyl.viscous_friction": 6000.0}
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("pool_logs")
+    return [read_log(make_log(d / f"lift_{k}.csv", TRUTH, noise=0.01, seed=k)) for k in (1, 2)]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_pooled_run_is_the_local_run(logs, workers):
+    """The same channels to the last bit, for each log, at two parameter
+    vectors sent at once (the worker's replay is reused for the second)."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    refs = [ParamRef.parse(k, c) for k in TRUTH]
+    xs = [[500.0, 3000.0], [900.0, 7000.0]]
+    with SimPool(c, logs, workers=workers) as pool:
+        rs = ReplaySet(c, logs, [[r] for r in refs], rtol=1e-6, pool=pool)
+        got = rs.runs_many(xs)
+        assert sum(rp.runs for rp in rs.replays) == 4
+        again = rs.runs_many(xs[:1])                 # remembered: not run again
+        assert sum(rp.runs for rp in rs.replays) == 4
+    for x, runs, in zip(xs, got):
+        for lg, (rp, sim) in zip(logs, runs):
+            assert rp.log is lg
+            local = Replay(c, lg, refs, rtol=1e-6).run(x)
+            assert set(sim) == set(local)
+            for col in local:
+                assert np.array_equal(sim[col], local[col]), (lg.name, col)
+    for (_, a), (_, b) in zip(got[0], again[0]):
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_failed_run_comes_back_as_its_message(logs):
+    """A value the model refuses: the residual is None with the reason
+    (the optimiser steps back), the runs raise it."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    refs = [ParamRef.parse("fluid.bulk_modulus", c)]
+    with SimPool(c, logs, workers=2) as pool:
+        rs = ReplaySet(c, logs, [refs], rtol=1e-6, pool=pool)
+        ok, bad = rs.residual_many([[1.5e9], [-1e9]])
+        assert ok is not None and bad is None
+        assert "fluid.bulk_modulus: must be greater than zero" in rs.last_error
+        with pytest.raises(HydrasimError, match="bulk_modulus"):
+            rs.runs([-1e9])
+        other = read_log(logs[0].path)              # the same file, not the pool's log
+        with pytest.raises(ValueError, match="not one of this pool's logs"):
+            ReplaySet(c, [other], [refs], pool=pool).residual([1.5e9])
+        with pytest.raises(ValueError, match="another circuit"):
+            ReplaySet(hydrasim.load_circuit(CIRCUIT), logs, [refs], pool=pool)
+
+
+def test_a_fit_in_a_shared_pool_is_the_fit_in_its_own(logs):
+    """calibrate with a pool given (as diagnose runs its fits) and with one
+    of its own (workers=2) and in this process (workers=1) ends at the same
+    values: the runs are the same, only where they run differs."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    params = fit_params(c, {k: None for k in TRUTH})
+    with SimPool(c, logs, workers=2) as pool:
+        shared = calibrate(c, logs, params, pool=pool, rtol=1e-6)
+    own = calibrate(c, logs, params, workers=2, rtol=1e-6)
+    serial = calibrate(c, logs, params, workers=1, rtol=1e-6)
+    assert np.array_equal(shared.values, own.values)
+    assert np.array_equal(shared.values, serial.values)
+    assert shared.runs == serial.runs
+    assert shared.cost < 0.5 * shared.cost_start
+
+
+def test_starts_side_by_side_are_the_starts_one_after_another(logs):
+    """Multistart on two cores runs the starts in threads sharing the pool:
+    every start ends where it ends alone (same values, same costs)."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    params = fit_params(c, {k: None for k in TRUTH})
+    side = calibrate(c, logs, params, starts=3, workers=2, rtol=1e-6)
+    one = calibrate(c, logs, params, starts=3, workers=1, rtol=1e-6)
+    assert len(side.starts) == 3
+    for (xa, ca), (xb, cb) in zip(side.starts, one.starts):
+        assert np.array_equal(xa, xb) and ca == cb
+    assert np.array_equal(side.values, one.values)
