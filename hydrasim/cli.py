@@ -246,7 +246,8 @@ def cmd_diagnose(args) -> int:
     d = diagnose(circuit, logs, holdout, baseline=baseline,
                  effects=args.effects.split(",") if args.effects else None,
                  max_effects=args.max_effects, top_k=args.top_k, workers=args.workers,
-                 min_gain=args.min_gain, lookahead=args.lookahead)
+                 min_gain=args.min_gain, lookahead=args.lookahead,
+                 progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(drep.text(d))
     os.makedirs(folder, exist_ok=True)
     rtol = min(float(circuit.settings.rtol), 1e-7)

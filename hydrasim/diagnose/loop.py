@@ -66,6 +66,7 @@ import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -254,7 +255,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
              max_effects: int = 3, top_k: int = 3, min_gain: float = 0.03,
              min_evidence: float = 0.02, workers: int | None = None,
              rtol: float | None = None, effects: list[str] | None = None,
-             coarse: float = 0.2, lookahead: float = 0.8) -> Diagnosis:
+             coarse: float = 0.2, lookahead: float = 0.8,
+             progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Find, fit and add the effects the circuit lacks (see module docstring).
 
     ``baseline``: parameters calibrated first and refitted with every
@@ -263,7 +265,9 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     :func:`~hydrasim.calibration.calibrate`); ``lookahead``: a round whose
     runner-up gains at least this share of the winner's holdout gain is
     followed one round further on both (module docstring, step 4; above 1:
-    never, the greedy loop)."""
+    never, the greedy loop); ``progress``: called with a line of text as
+    the diagnosis goes (the start, each round's evidence and fits, a close
+    round, the backward step), for a user watching a run of minutes."""
     t0 = time.perf_counter()
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
@@ -293,8 +297,12 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
         _fill_offsets(lib, fit_logs)
+        say = progress or (lambda line: None)
+        say(f"diagnose: {len(lib)} candidate effects, {len(fit_logs)} fit and "
+            f"{len(holdout)} holdout logs, {pool.workers} processes; start: fit cost "
+            f"{cost_fit:.4g}" + (f", holdout cost {cost_hold:.4g}" if holdout else ""))
         ctx = _Context(circuit, fit_logs, holdout, channels, rtol, probe_rtol, coarse, pool,
-                       top_k, min_gain, min_evidence, groups)
+                       top_k, min_gain, min_evidence, groups, say)
         path = _Path(params, values, ci, cost_fit, cost_hold, [], set(), set(), set(), lib, [])
         pending = None                    # a round already run for the chosen branch
         while len(path.accepted) < max_effects:
@@ -312,6 +320,9 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             # further each, and keep the branch whose next round ends lower on the
             # holdout logs (on dig_1m the hoses, +43.0 %, against the boom friction,
             # +39.8 %: the greedy choice led to the worse model)
+            say(f"round {len(path.rounds)} is close ({best[0].name} "
+                f"{best[1]['gain']:+.1%}, {alt[0].name} {alt[1]['gain']:+.1%}): "
+                "following both one round further")
             branches = []
             for c, entry in (best, alt):
                 b = path.branch()
@@ -322,12 +333,18 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             rnd.lookahead = [{"name": name, "gain": gain, "next": nx[0].accepted,
                               "holdout_cost": after} for after, name, gain, _, nx in branches]
             after, name, _, chosen, nxt = min(branches, key=lambda x: x[0])
+            say(f"round {len(path.rounds)}: kept the branch of {name} (holdout cost "
+                f"{after:.4g} after its next round)")
             rnd.accepted = name
             path, pending = chosen, nxt
         accepted, params, values, ci = path.accepted, path.params, path.values, path.ci
         cost_hold, rounds = path.cost_hold, path.rounds
         dropped: list[tuple[str, float]] = []
         if holdout and accepted:
+            if _faded(accepted, ci, len(start_params)):
+                say("backward step: refitting without the effects whose interval "
+                    "includes 'off'")
+
             def refit(ps):
                 return calibrate(circuit, fit_logs, ps, channels=channels, rtol=rtol,
                                  holdout=holdout, coarse=coarse, report_start=False, pool=pool)
@@ -357,6 +374,7 @@ class _Context:
     min_gain: float
     min_evidence: float
     groups: object
+    say: Callable[[str], None]
 
 
 @dataclass
@@ -517,6 +535,11 @@ def _round(ctx: _Context, path: _Path):
               and sc >= min_evidence][:top_k]
     chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
     t_fits = time.perf_counter()
+    k_round = len(path.rounds) + 1
+    ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
+            f": evidence from {len(jobs) + sum(map(len, sensor_probes.values()))} probes in "
+            f"{t_fits - t_round:.0f} s; fitting " +
+            (", ".join(c.name for c, _ in chosen) or "nothing"))
     # the candidates are fitted side by side, one thread each, their runs one log
     # per job in the shared pool (one process per fit left a core idle for the
     # last third of a round: three fits on two cores)
@@ -562,6 +585,12 @@ def _round(ctx: _Context, path: _Path):
         t_["kept"] = t_["name"] not in rejected
     runners_up = {t_["name"] for t_ in tried if t_["kept"] and
                   (best is None or t_["name"] != best[0].name)}
+    for t_ in tried:
+        verdict = "the best of the round" if best and t_["name"] == best[0].name else \
+            "kept for the next round" if t_["kept"] else "rejected"
+        ctx.say(f"  {t_['name']}: holdout gain {t_['gain']:+.1%}, {verdict}"
+                if holdout else f"  {t_['name']}: AIC gain {t_['gain']:+.1%}, {verdict}")
+    ctx.say(f"  ({time.perf_counter() - t_fits:.0f} s for the fits)")
     rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
         {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
         best[0].name if best else None, sigs, lags, t_fits - t_round,

@@ -143,6 +143,11 @@ def test_diagnose_on_the_command_line_writes_report_plots_and_circuit(tmp_path):
                         "-o", str(out)], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "effects added: coulomb_friction(cyl)" in p.stdout and "ACCEPTED" in p.stdout
+    # progress on stderr while it runs: the start, the round's evidence and fits
+    assert "diagnose: 2 candidate effects, 1 fit and 1 holdout logs" in p.stderr
+    assert "round 1: evidence from" in p.stderr and "fitting coulomb_friction(cyl)" in p.stderr
+    assert "coulomb_friction(cyl): holdout gain +" in p.stderr
+    assert "round 2 (after coulomb_friction(cyl)): evidence from" in p.stderr
     assert circuit.read_bytes() == before
     improved = tmp_path / "lift.diagnosed.yaml"
     c = hydrasim.load_circuit(improved)
