@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -524,10 +523,9 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
         # the starts side by side, one thread and replay set each, their runs in the pool
         sets += [ReplaySet(circuit, logs, refs, channels, solver, rtol, pool)
                  for _ in u_starts[1:]]
-        with ThreadPoolExecutor(len(u_starts)) as threads:
-            outs = list(threads.map(
-                lambda su: _two_stage(su[0], params, su[1], max_nfev, coarse, ftol, coarse_rtol),
-                zip(sets, u_starts)))
+        outs = pool.threads(
+            lambda su: _two_stage(su[0], params, su[1], max_nfev, coarse, ftol, coarse_rtol),
+            list(zip(sets, u_starts)))
     else:
         outs = [_two_stage(rs, params, u, max_nfev, coarse, ftol, coarse_rtol)
                 for u in u_starts]

@@ -23,7 +23,8 @@ from __future__ import annotations
 import os
 import threading
 from collections import OrderedDict
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import (FIRST_EXCEPTION, Future, ProcessPoolExecutor,
+                                ThreadPoolExecutor, wait)
 
 from hydrasim.calibration.replay import ParamRef, Replay
 from hydrasim.circuit import Circuit
@@ -119,6 +120,30 @@ class SimPool:
         f = Future()
         f.set_result(self._local.run(job))
         return f
+
+    def threads(self, fn, items: list) -> list:
+        """``[fn(item) for item in items]``, side by side in threads whose runs
+        share this pool. If one fails or the wait is interrupted (Ctrl-C),
+        the jobs not started are cancelled first, so the other threads end at
+        their next wait instead of running their fits to the end."""
+        ex = ThreadPoolExecutor(len(items))
+        try:
+            futs = [ex.submit(fn, item) for item in items]
+            wait(futs, return_when=FIRST_EXCEPTION)     # the first failure, not in order
+            for f in futs:
+                if f.done() and f.exception() is not None:
+                    raise f.exception()
+            return [f.result() for f in futs]
+        except BaseException:
+            self.cancel()
+            raise
+        finally:
+            ex.shutdown()
+
+    def cancel(self) -> None:
+        """Drop the jobs not started; the pool takes no new ones."""
+        if self._ex is not None:
+            self._ex.shutdown(wait=False, cancel_futures=True)
 
     def shutdown(self) -> None:
         if self._ex is not None:

@@ -64,7 +64,6 @@ import copy
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -537,8 +536,8 @@ def _round(ctx: _Context, path: _Path):
     t_fits = time.perf_counter()
     k_round = len(path.rounds) + 1
     ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
-            f": evidence from {len(jobs) + sum(map(len, sensor_probes.values()))} probes in "
-            f"{t_fits - t_round:.0f} s; fitting " +
+            f": evidence from {len(jobs) + sum(map(len, sensor_probes.values()))} probes "
+            f"({len(jobs)} simulated) in {t_fits - t_round:.0f} s; fitting " +
             (", ".join(c.name for c, _ in chosen) or "nothing"))
     # the candidates are fitted side by side, one thread each, their runs one log
     # per job in the shared pool (one process per fit left a core idle for the
@@ -549,8 +548,7 @@ def _round(ctx: _Context, path: _Path):
                  probe_rtol if _scanned_start(c) else None)
                 for c, _ in chosen]
     if pool.parallel and len(chosen) > 1:
-        with ThreadPoolExecutor(len(chosen)) as threads:
-            cals = list(threads.map(lambda j: _fit(*j), fit_jobs))
+        cals = pool.threads(lambda j: _fit(*j), fit_jobs)
     else:
         cals = [_fit(*j) for j in fit_jobs]
     for (c, score), cal in zip(chosen, cals):

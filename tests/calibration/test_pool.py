@@ -93,3 +93,28 @@ def test_starts_side_by_side_are_the_starts_one_after_another(logs):
     for (xa, ca), (xb, cb) in zip(side.starts, one.starts):
         assert np.array_equal(xa, xb) and ca == cb
     assert np.array_equal(side.values, one.values)
+
+
+def test_a_failed_thread_cancels_the_jobs_not_started(logs):
+    """One of the side-by-side fits fails: its error reaches the caller, and
+    the pool has dropped the others' jobs not yet started (they end at their
+    next wait instead of running on; Ctrl-C takes the same way)."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    refs = [ParamRef.parse("fluid.bulk_modulus", c)]
+    pool = SimPool(c, logs, workers=2)
+    finished = []
+    try:
+        def fit(i):
+            if i == 0:
+                raise ValueError("a broken fit")
+            rs = ReplaySet(c, logs, [refs], rtol=1e-6, pool=pool)
+            out = rs.residual_many([[1.5e9 * (1 + k / 100)] for k in range(20)])
+            finished.append(i)
+            return out
+        with pytest.raises(ValueError, match="a broken fit"):
+            pool.threads(fit, [1, 0])          # the failure of the second, not after the first
+        assert finished == []                  # its 40 runs were dropped, not run out
+        with pytest.raises(RuntimeError, match="after shutdown"):
+            pool.submit(logs[0], refs, None, [1.5e9], 1e-6)
+    finally:
+        pool.shutdown()
