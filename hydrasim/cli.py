@@ -184,7 +184,8 @@ def cmd_calibrate(args) -> int:
         (circuit.calibration or {}).get("channels")
     holdout = [read_log(p) for p in args.holdout or []]
     cal = calibrate(circuit, logs, params, channels=channels, starts=args.starts,
-                    workers=args.workers, holdout=holdout)
+                    workers=args.workers, holdout=holdout,
+                    progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(f"{circuit.name}: {len(params)} parameters fitted on {len(logs)} log(s), "
           f"{cal.n_samples} residuals ({cal.n_effective:.0f} effective), "
           f"{len(cal.starts)} starts, {cal.wall:.1f} s\n")

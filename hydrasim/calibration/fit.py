@@ -29,6 +29,8 @@ import os
 import time
 from dataclasses import dataclass, field
 
+from typing import Callable
+
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
@@ -460,7 +462,8 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               rtol: float | None = None, holdout: list[Log] | None = None,
               coarse: float = 0.0, ftol: float | None = None,
               coarse_rtol: float | None = None, report_start: bool = True,
-              pool: SimPool | None = None) -> Calibration:
+              pool: SimPool | None = None,
+              progress: Callable[[str], None] | None = None) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -483,20 +486,22 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     :class:`~hydrasim.calibration.pool.SimPool` of this circuit holding the
     logs and the holdout logs, to run in (diagnose shares one between the
     fits it runs at once); without one, ``workers`` > 1 (default: one per
-    core) starts one for this fit."""
+    core) starts one for this fit. ``progress``: called with a line of text
+    at the start and as each start's stages end."""
     own = None
     if pool is None and (workers or os.cpu_count() or 1) > 1:
         pool = own = SimPool(circuit, list(logs) + list(holdout or []), solver, workers)
     try:
         return _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed,
-                          rtol, holdout, coarse, ftol, coarse_rtol, report_start, pool)
+                          rtol, holdout, coarse, ftol, coarse_rtol, report_start, pool,
+                          progress or (lambda line: None))
     finally:
         if own is not None:
             own.shutdown()
 
 
 def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, rtol,
-               holdout, coarse, ftol, coarse_rtol, report_start, pool) -> Calibration:
+               holdout, coarse, ftol, coarse_rtol, report_start, pool, say) -> Calibration:
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
@@ -511,6 +516,9 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
         if r0 is None:
             raise HydrasimError(f"the model cannot run at the nominal values: {rs.last_error}")
         before = rs.metrics(nominal)
+        say(f"calibrate: {len(params)} parameters on {len(logs)} log(s), {starts} start(s), "
+            f"{pool.workers if pool else 1} process(es); cost at the nominal values "
+            f"{0.5 * float(r0 @ r0):.5g}")
     u_nom = np.array([p.to_u(p.nominal) for p in params])
     u_starts = [u_nom]
     if starts > 1:
@@ -524,11 +532,13 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
         sets += [ReplaySet(circuit, logs, refs, channels, solver, rtol, pool)
                  for _ in u_starts[1:]]
         outs = pool.threads(
-            lambda su: _two_stage(su[0], params, su[1], max_nfev, coarse, ftol, coarse_rtol),
-            list(zip(sets, u_starts)))
+            lambda ksu: _two_stage(ksu[1], params, ksu[2], max_nfev, coarse, ftol, coarse_rtol,
+                                   say, f"start {ksu[0]} of {len(u_starts)}"),
+            [(k + 1, s_, u) for k, (s_, u) in enumerate(zip(sets, u_starts))])
     else:
-        outs = [_two_stage(rs, params, u, max_nfev, coarse, ftol, coarse_rtol)
-                for u in u_starts]
+        outs = [_two_stage(rs, params, u, max_nfev, coarse, ftol, coarse_rtol, say,
+                           f"start {k + 1} of {len(u_starts)}")
+                for k, u in enumerate(u_starts)]
     best = min(range(len(outs)), key=lambda k: outs[k][1])
     u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
@@ -565,17 +575,24 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
 COARSE_H, COARSE_FTOL = 1e-2, 1e-4
 
 
-def _two_stage(rs, params, u, max_nfev, coarse, ftol=None, coarse_rtol=None):
+def _two_stage(rs, params, u, max_nfev, coarse, ftol=None, coarse_rtol=None,
+               say=lambda line: None, label: str = "the start"):
     """The coarse stage (averaged residuals, at ``coarse_rtol``, Broyden
     updates: the excavator's friction fits converged linearly, each
     Gauss-Newton step with the local slope covering half of the remaining
     way, 33 iterations for one parameter), then the fine one (full
-    residuals, finite-difference Jacobians at the fit's rtol)."""
+    residuals, finite-difference Jacobians at the fit's rtol). ``say`` gets
+    a line as each stage ends, naming the start by ``label``."""
+    t0 = time.perf_counter()
     fine_rtol = rs.replays[0].rtol
     if coarse > 0:
-        u = _solve(rs, params, u, max_nfev, coarse, max(ftol or FTOL, COARSE_FTOL),
-                   h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[0]
-    return _solve(rs, params, u, max_nfev, ftol=ftol, rtol=fine_rtol)
+        u, c = _solve(rs, params, u, max_nfev, coarse, max(ftol or FTOL, COARSE_FTOL),
+                      h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[:2]
+        say(f"{label}: coarse stage (residuals averaged over {coarse:g} s) ends at "
+            f"cost {c:.5g}, {time.perf_counter() - t0:.0f} s")
+    out = _solve(rs, params, u, max_nfev, ftol=ftol, rtol=fine_rtol)
+    say(f"{label}: ends at cost {out[1]:.5g}, {time.perf_counter() - t0:.0f} s")
+    return out
 
 
 def _uncertainty(J, r):

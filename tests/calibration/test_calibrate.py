@@ -143,6 +143,9 @@ def test_calibrate_on_the_command_line(tmp_path, logs):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "95 % interval" in p.stdout and "NRMSE after" in p.stdout
+    # progress on stderr while it runs
+    assert "calibrate: 1 parameters on 1 log(s), 1 start(s), 1 process(es)" in p.stderr
+    assert "start 1 of 1: ends at cost" in p.stderr
     assert CIRCUIT.read_bytes() == before
     c = hydrasim.load_circuit(out)
     assert c.component("cyl")["coulomb_friction"] != 300.0
