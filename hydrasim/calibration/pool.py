@@ -17,6 +17,14 @@ a third of each round).
 
 With ``workers=1`` the jobs run in this process, one after another (the
 same code, the same results).
+
+A job asked for again (the same log, parameters, values to the bit,
+channels and tolerance) is not run again: the pool keeps the futures of its
+last :data:`REMEMBER` jobs and hands back the same one, finished or not. A
+run depends on its job alone (a worker's replay remembers nothing between
+jobs), so the answer is the one a new run would give. In ``diagnose`` a
+one-parameter candidate's scan starts at its probe, and the report's final
+runs are the last fit's.
 """
 from __future__ import annotations
 
@@ -36,6 +44,10 @@ from hydrasim.fielddata import Log
 #: diagnose round (four fits, their scans and holdout logs); the evidence's
 #: probes (some 90 parameter sets a round) are built again, as before the pool
 KEEP = 48
+
+#: finished (or running) jobs a pool remembers, to hand back when the same job
+#: is asked for again (a result is some 150 kB: 14 channels of a 15 s log)
+REMEMBER = 256
 
 
 class _Runner:
@@ -91,6 +103,9 @@ class SimPool:
         self.logs = list(logs)
         self.solver = solver
         self.workers = workers or os.cpu_count() or 1
+        self._jobs: OrderedDict = OrderedDict()     # job -> its future (REMEMBER)
+        self._jobs_lock = threading.Lock()
+        self.repeats = 0                            # jobs handed back, not run again
         if self.workers > 1:
             self._ex = ProcessPoolExecutor(self.workers, initializer=_init_worker,
                                            initargs=(circuit, self.logs, solver))
@@ -114,11 +129,22 @@ class SimPool:
         """One replay of ``log`` with ``refs`` set to ``values`` (one value per
         ref); the future's result is ("ok", channels) or ("error", message)."""
         job = (self.index(log), tuple(refs), tuple(channels) if channels else None,
-               [float(v) for v in values], rtol)
+               tuple(float(v) for v in values), rtol)
+        with self._jobs_lock:
+            f = self._jobs.get(job)
+            if f is not None:
+                self._jobs.move_to_end(job)
+                self.repeats += 1
+                return f
         if self._ex is not None:
-            return self._ex.submit(_run_job, job)
-        f = Future()
-        f.set_result(self._local.run(job))
+            f = self._ex.submit(_run_job, job)
+        else:
+            f = Future()
+            f.set_result(self._local.run(job))
+        with self._jobs_lock:
+            self._jobs[job] = f
+            while len(self._jobs) > REMEMBER:
+                self._jobs.popitem(last=False)
         return f
 
     def threads(self, fn, items: list) -> list:

@@ -24,7 +24,10 @@ One round:
    (cross-correlation of simulated and measured rates); the best point is
    the probe and the fit's start (the global stage). A command's delay or
    gain is simulated only on the logs where that command moves (is not
-   zero): elsewhere its replay is the base run's, exactly (:func:`_acts_on`);
+   zero), a valve's spool lag only where its command does, a relief's
+   setting and override only where the base run brings it within 7 % of
+   its setting: elsewhere the replay is the base run's, exactly
+   (:func:`_acts_on`);
 3. the best-ranked candidates are each **fitted** (their parameters plus the
    baseline's and the accepted effects', jointly; a one-parameter candidate
    from the best point of a scan across its bounds, :func:`_scan_start`) on
@@ -143,19 +146,55 @@ def _faded(effects, ci95, k0: int) -> list[int]:
 SCANNED = {"command_delay": 0.3, "sensor_lag": 0.2}
 
 
-def _acts_on(c: Candidate, log: Log) -> bool:
-    """False where candidate c cannot change log's replay at all: a delay of
-    a command that is constant in the log, a gain on one that is zero
-    throughout (the free-air logs drive one joint each: a boom command delay
-    need not be simulated on the arm's log; its replay there is the base
-    run's, exactly)."""
-    if c.effect not in ("command_delay", "command_gain") or c.target not in log:
-        return True
-    y = np.asarray(log.column(c.target), float)
+def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) -> bool:
+    """False where candidate c cannot change log's replay at all: its run
+    there would be the base run's bit for bit, so it is not simulated (the
+    free-air logs drive one joint each: a boom command delay need not be
+    simulated on the arm's log). ``base``: the log's base run (the
+    :class:`Replay` that ran it, with its ``last_result``), for the rules
+    that read it:
+
+    - a delay of a command that is constant in the log, a gain on one that is
+      zero throughout;
+    - the spool lag of a valve whose command is a logged column that is zero
+      throughout (the spool stays at rest whatever its lag);
+    - a relief's setting (probed 5 % lower) or override where its pressure
+      difference in the base run stays below :data:`RELIEF_IDLE` of its
+      setting (its opening is exactly 0 below the setting, in the probe as
+      in the base run). Tested: each of these runs equals the base run."""
+    if c.effect in ("command_delay", "command_gain"):
+        return c.target not in log or _moves(log, c.target, c.effect == "command_delay")
+    if c.effect == "spool_lag" and circuit is not None:
+        col = _command_column(circuit, c.target)
+        return col is None or col not in log or _moves(log, col, False)
+    if c.effect in ("relief_setting", "relief_override") and base is not None:
+        r = base.last_result
+        crack = circuit.component(c.target)["cracking_pressure"]
+        dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
+        return float(np.max(dp)) >= RELIEF_IDLE * crack
+    return True
+
+
+def _moves(log: Log, col: str, varies: bool) -> bool:
+    """Whether log column ``col`` varies (``varies``) or is anywhere non-zero."""
+    y = np.asarray(log.column(col), float)
     y = y[np.isfinite(y)]
     if not len(y):
         return False
-    return bool(np.ptp(y) > 0) if c.effect == "command_delay" else bool(np.any(y != 0))
+    return bool(np.ptp(y) > 0) if varies else bool(np.any(y != 0))
+
+
+def _command_column(circuit: Circuit, valve: str) -> str | None:
+    """The log column driving ``valve``'s command directly (its ``cmd`` port
+    wired to a driven signal source), else None."""
+    from hydrasim.compare import channel_map
+    src = circuit.signal_source().get((valve, "cmd"))
+    if src is None:
+        return None
+    for col, d in channel_map(circuit)[0].items():
+        if d.source == src[0]:
+            return col
+    return None
 
 
 #: points of the start scan of a candidate's parameter (see :func:`_scan_start`)
@@ -453,8 +492,6 @@ def _round(ctx: _Context, path: _Path):
     centres = sorted({round(v, 4) for v in lags.values() if v > 0})
     sensor_probes = {}
     for i, c in enumerate(pool_c):
-        if _idle(c, bases, circuit):
-            continue                  # cannot act on these logs: evidence 0
         grid = [c.probe]
         if c.effect in SCANNED:
             # a coarse grid, and a fine one around the lags the signatures show
@@ -477,7 +514,7 @@ def _round(ctx: _Context, path: _Path):
             sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                 for g in grid]
             continue
-        act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg)]
+        act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg, bases[k][0], circuit)]
         if not act:
             continue                  # acts on none of the logs: evidence 0
         gs = groups(params + c.params)
@@ -537,7 +574,8 @@ def _round(ctx: _Context, path: _Path):
     k_round = len(path.rounds) + 1
     ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
             f": evidence from {len(jobs) + sum(map(len, sensor_probes.values()))} probes "
-            f"({len(jobs)} simulated) in {t_fits - t_round:.0f} s; fitting " +
+            f"({len(jobs)} simulated, {sum(map(len, jobs))} runs) in {t_fits - t_round:.0f} s; "
+            "fitting " +
             (", ".join(c.name for c, _ in chosen) or "nothing"))
     # the candidates are fitted side by side, one thread each, their runs one log
     # per job in the shared pool (one process per fit left a core idle for the
@@ -630,23 +668,9 @@ def _base_runs(circuit, logs, params, values, channels, rtol):
 
 
 #: a relief whose pressure difference stays below this share of its setting in
-#: every fit log is idle there: its setting (probed 5 % lower) and its override
-#: cannot change the traces
+#: a fit log is idle there: its setting (probed 5 % lower) and its override
+#: cannot change that log's traces (:func:`_acts_on`)
 RELIEF_IDLE = 0.93
-
-
-def _idle(c: Candidate, bases, circuit) -> bool:
-    """Whether the base runs show that candidate c cannot act on these logs
-    (then it is not probed: a relief that never came near cracking)."""
-    if c.effect not in ("relief_setting", "relief_override"):
-        return False
-    crack = circuit.component(c.target)["cracking_pressure"]
-    for rp, _ in bases:
-        r = rp.last_result
-        dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
-        if float(np.max(dp)) >= RELIEF_IDLE * crack:
-            return False
-    return True
 
 
 def _sensor_residual(bases, c: Candidate, v: float, window: float):

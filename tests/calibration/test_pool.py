@@ -1,5 +1,6 @@
 """The replay pool (hydrasim/calibration/pool.py): a run in a worker process
-is the run in this process, a failed run comes back as its message, a fit
+is the run in this process, a job asked for again is handed back, a failed
+run comes back as its message, a fit
 through a shared pool is the fit without one, and starts side by side are
 the starts one after another."""
 import numpy as np
@@ -45,6 +46,33 @@ def test_a_pooled_run_is_the_local_run(logs, workers):
                 assert np.array_equal(sim[col], local[col]), (lg.name, col)
     for (_, a), (_, b) in zip(got[0], again[0]):
         assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_job_asked_for_again_is_not_run_again(logs, workers):
+    """Two replay sets (as a diagnosis's probe and a fit's scan) asking for the
+    same log, parameters, values and tolerance get the same future, counted
+    in ``repeats``; another value, another tolerance or another log is run.
+    The answer handed back is the run's own (equal to a local run)."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    refs = [ParamRef.parse(k, c) for k in TRUTH]
+    x = [700.0, 5000.0]
+    with SimPool(c, logs, workers=workers) as pool:
+        first = pool.submit(logs[0], refs, None, x, 1e-6)
+        again = pool.submit(logs[0], refs, None, [np.float64(v) for v in x], 1e-6)
+        assert again is first and pool.repeats == 1
+        others = [pool.submit(logs[0], refs, None, [700.0, 5000.0000001], 1e-6),
+                  pool.submit(logs[0], refs, None, x, 1e-5),
+                  pool.submit(logs[1], refs, None, x, 1e-6)]
+        assert all(f is not first for f in others) and pool.repeats == 1
+        rs = ReplaySet(c, logs[:1], [[r] for r in refs], rtol=1e-6, pool=pool)
+        (rp, sim), = rs.runs(x)
+        assert pool.repeats == 2 and rp.runs == 1      # counted as the set's run
+        status, out = first.result()
+    local = Replay(c, logs[0], refs, rtol=1e-6).run(x)
+    assert status == "ok"
+    for col in local:
+        assert np.array_equal(out[col], local[col]) and np.array_equal(sim[col], local[col])
 
 
 def test_a_failed_run_comes_back_as_its_message(logs):

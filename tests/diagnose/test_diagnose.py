@@ -272,6 +272,38 @@ def test_a_command_effect_is_not_simulated_where_its_command_does_not_act():
     assert _acts_on(lib["command_delay(arm.cmd)"], arm)
 
 
+def test_reliefs_and_spool_lags_are_not_simulated_where_they_cannot_act():
+    """A relief whose pressure difference stays below 93 % of its setting in a
+    log's base run (relief1 reaches 74 % on boom_updown), and the spool lag of
+    a valve whose logged command is zero throughout, are not simulated on that
+    log: their run there is the base run's, bit for bit (checked by
+    simulating them anyway on boom_updown, at their probe values and further
+    out: relief1 set to 80 %), and they are simulated where they act."""
+    from hydrasim.calibration.fit import ReplaySet
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import _acts_on
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    data = ROOT / "data" / "excavator-field"
+    boom, arm = (read_log(data / f"{n}.csv") for n in ("boom_updown", "arm_inout"))
+    lib = {x.name: x for x in candidates(c, None)}
+    rs = ReplaySet(c, [boom, arm], [], None, None, 1e-5)
+    (rp_boom, base), (rp_arm, _) = rs.runs([])
+    cases = (("relief_setting(relief1)", 0.8), ("relief_override(arm_cyl_relief_B)", 0.05),
+             ("spool_lag(arm_valve)", 10.0), ("spool_lag(bucket_valve)", 0.5))
+    for name, scale in cases:
+        cand = lib[name]
+        assert not _acts_on(cand, boom, rp_boom, c), name
+        value = cand.probe[0] * scale / (0.95 if "setting" in name else 1.0)
+        sim = ReplaySet(c, [boom], [p.refs for p in cand.params], None, None,
+                        1e-5).runs([value])[0][1]
+        for col, y in base.items():
+            np.testing.assert_array_equal(sim[col], y, err_msg=f"{name}: {col}")
+    assert _acts_on(lib["relief_setting(relief2)"], arm, rp_arm, c)
+    assert _acts_on(lib["relief_setting(boom_cyl_relief_A)"], boom, rp_boom, c)
+    assert _acts_on(lib["spool_lag(boom_valve)"], boom, rp_boom, c)
+    assert _acts_on(lib["spool_lag(arm_valve)"], arm, rp_arm, c)
+
+
 def _scripted_rounds(script, calls):
     """A stand-in for the loop's round: ``script`` maps the names accepted so
     far to [(candidate, value, holdout cost)] fitted that round (the first
