@@ -132,7 +132,7 @@ class SimPool:
                tuple(float(v) for v in values), rtol)
         with self._jobs_lock:
             f = self._jobs.get(job)
-            if f is not None:
+            if f is not None and not f.cancelled():
                 self._jobs.move_to_end(job)
                 self.repeats += 1
                 return f
@@ -167,9 +167,12 @@ class SimPool:
             ex.shutdown()
 
     def cancel(self) -> None:
-        """Drop the jobs not started; the pool takes no new ones."""
+        """Drop the jobs not started; the pool takes no new ones (and hands
+        back none it remembers)."""
         if self._ex is not None:
             self._ex.shutdown(wait=False, cancel_futures=True)
+        with self._jobs_lock:
+            self._jobs.clear()
 
     def shutdown(self) -> None:
         if self._ex is not None:
