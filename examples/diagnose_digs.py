@@ -17,7 +17,14 @@ the 1 m dig held out of everything:
 boom_bucket_combined as well (digs and free-air logs in one run; each log
 replays in the terrain its meta records).
 
+``--hydraulics FILE``: start from the hydraulics a diagnosis of the free-air
+logs found: every value that FILE (the ``.diagnosed.yaml`` that ``hydrasim
+diagnose circuits/excavator_20t.yaml ...`` wrote) changed from
+``circuits/excavator_20t.yaml`` is carried into the soil circuit (the same
+machine, the same component names), before the soil fit and the loop.
+
     python examples/diagnose_digs.py [--hold DIG] [--plot docs] [--free-air]
+        [--hydraulics excavator_20t.diagnosed.yaml]
 """
 from __future__ import annotations
 
@@ -56,6 +63,30 @@ def soil_from_statics(circuit, logs) -> E.FEEFit:
     return fit
 
 
+def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
+    """Set in ``circuit`` every fluid setting and component parameter that the
+    circuit file ``diagnosed`` changed from ``datasheet`` (components of the
+    same name); returns them as "name.param: old -> new"."""
+    a, b = hydrasim.load_circuit(datasheet), hydrasim.load_circuit(diagnosed)
+    changed = []
+    for f in dataclasses.fields(b.fluid):
+        old, new = getattr(a.fluid, f.name), getattr(b.fluid, f.name)
+        if old != new:
+            setattr(circuit.fluid, f.name, new)
+            changed.append(f"fluid.{f.name}: {old:.6g} -> {new:.6g}")
+    comps = circuit.components
+    for name, comp in b.components.items():
+        if name not in comps or name not in a.components:
+            continue
+        for key, new in comp.values.items():
+            old = a.component(name).values.get(key)
+            if isinstance(new, float) and isinstance(old, float) and old != new and \
+                    not (math.isnan(old) and math.isnan(new)):
+                comps[name].values[key] = new
+                changed.append(f"{name}.{key}: {old:.6g} -> {new:.6g}")
+    return changed
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--circuit", default=str(ROOT / "circuits" / "excavator_20t_soil.yaml"))
@@ -66,8 +97,14 @@ def main(argv=None):
     ap.add_argument("--free-air", action="store_true",
                     help="free-air logs too (fit boom_updown, arm_inout; hold out "
                     "boom_bucket_combined)")
+    ap.add_argument("--hydraulics", help="a diagnosed free-air circuit whose changes from "
+                    "circuits/excavator_20t.yaml are carried into the soil circuit first")
     args = ap.parse_args(argv)
     circuit = hydrasim.load_circuit(args.circuit)
+    if args.hydraulics:
+        changed = carry_over(circuit, args.hydraulics,
+                             str(ROOT / "circuits" / "excavator_20t.yaml"))
+        print(f"hydraulics from {args.hydraulics}: " + ("; ".join(changed) or "nothing changed"))
     logs = pathlib.Path(args.logs)
     FIT, HOLD = [n for n in DIGS if n != args.hold], [args.hold]
     digs = [read_log(logs / f"{n}.csv") for n in FIT]

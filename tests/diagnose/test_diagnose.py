@@ -389,3 +389,27 @@ def test_a_diagnosis_on_two_cores_is_the_diagnosis_on_one(tmp_path):
     assert np.array_equal(one.values, two.values)
     assert [r.evidence for r in one.rounds] == [r.evidence for r in two.rounds]
     assert [m.nrmse for m in one.after_holdout] == [m.nrmse for m in two.after_holdout]
+
+
+def test_the_dig_example_carries_over_what_a_free_air_diagnosis_changed(tmp_path):
+    """examples/diagnose_digs.py --hydraulics: the values a diagnosed copy of
+    the datasheet circuit changed (here the fluid's bulk modulus and the
+    tank's pressure, written as hydrasim diagnose writes them) are set in
+    the soil circuit, and nothing else (unset parameters, NaN in both, are
+    not changes)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("diagnose_digs",
+                                                  ROOT / "examples" / "diagnose_digs.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    text = (ROOT / "circuits" / "excavator_20t.yaml").read_text()
+    text = text.replace("file: ../linkage/", f"file: {ROOT / 'linkage'}/")
+    text = text.replace("  bulk_modulus: 1.5 GPa", "  bulk_modulus: 2.13564e+09 Pa", 1)
+    text = text.replace("  tank: {type: tank}", "  tank: {type: tank, pressure: 273207 Pa}", 1)
+    diagnosed = tmp_path / "excavator_20t.diagnosed.yaml"
+    diagnosed.write_text(text)
+    soil = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    changed = ex.carry_over(soil, str(diagnosed), str(ROOT / "circuits" / "excavator_20t.yaml"))
+    assert changed == ["fluid.bulk_modulus: 1.5e+09 -> 2.13564e+09",
+                       "tank.pressure: 101325 -> 273207"]
+    assert soil.fluid.bulk_modulus == 2.13564e9 and soil.component("tank")["pressure"] == 273207.0
