@@ -184,6 +184,19 @@ class ReliefValve(Component):
     def state_kinds(self):
         return ["diff" if self["time_constant"] > 0 else "alg"]
 
+    def shut_below(self, cracking_pressure: float | None = None,
+                   flow_gradient: float | None = None) -> float:
+        """The pressure difference p_P - p_T [Pa] below which the opening is
+        exactly 0 (k_target's rounded corner, 1e-3 of the full opening, ends
+        there), with these values in place of the valve's own. Below it the
+        valve passes nothing, whatever its setting above."""
+        p_crack = self["cracking_pressure"] if cracking_pressure is None else cracking_pressure
+        k_cs = self["flow_gradient"] if flow_gradient is None else flow_gradient
+        sq_ref = math.sqrt(self["reference_pressure"])
+        # b1 at the setting (it grows with dp): the widest the corner can be below it
+        b1 = sq_ref / k_cs + (p_crack + 1e3) / (self["flow_force_gradient"] * sq_ref)
+        return p_crack - 1e-3 * (self["max_flow"] / sq_ref) * b1
+
     def pack(self, fluid):
         k_max = self["max_flow"] / math.sqrt(self["reference_pressure"])
         return [self["cracking_pressure"], self["flow_gradient"],

@@ -160,8 +160,11 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
       throughout (the spool stays at rest whatever its lag);
     - a relief's setting (probed 5 % lower) or override where its pressure
       difference in the base run stays below :data:`RELIEF_IDLE` of its
-      setting (its opening is exactly 0 below the setting, in the probe as
-      in the base run). Tested: each of these runs equals the base run."""
+      setting and below where the probe's opening starts
+      (``ReliefValve.shut_below``: its opening is exactly 0 there, in the
+      probe as in the base run). Tested: each of these runs equals the base
+      run. The base-run rules are for a candidate whose parameters the model
+      does not already fit (``base`` None otherwise)."""
     if c.effect in ("command_delay", "command_gain"):
         return c.target not in log or _moves(log, c.target, c.effect == "command_delay")
     if c.effect == "spool_lag" and circuit is not None:
@@ -169,9 +172,12 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
         return col is None or col not in log or _moves(log, col, False)
     if c.effect in ("relief_setting", "relief_override") and base is not None:
         r = base.last_result
-        crack = circuit.component(c.target)["cracking_pressure"]
+        relief = circuit.component(c.target)
+        crack, k_cs, probe = relief["cracking_pressure"], relief["flow_gradient"], c.probe[0]
+        shut = relief.shut_below(min(crack, probe), None) if c.effect == "relief_setting" \
+            else relief.shut_below(None, min(k_cs, probe))
         dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
-        return float(np.max(dp)) >= RELIEF_IDLE * crack
+        return float(np.max(dp)) >= min(RELIEF_IDLE * crack, shut)
     return True
 
 
@@ -491,6 +497,7 @@ def _round(ctx: _Context, path: _Path):
     jobs, owner = [], []
     centres = sorted({round(v, 4) for v in lags.values() if v > 0})
     sensor_probes = {}
+    current = {r for p in params for r in p.refs}       # what the model already fits
     for i, c in enumerate(pool_c):
         grid = [c.probe]
         if c.effect in SCANNED:
@@ -514,7 +521,9 @@ def _round(ctx: _Context, path: _Path):
             sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                 for g in grid]
             continue
-        act = [k for k, lg in enumerate(fit_logs) if _acts_on(c, lg, bases[k][0], circuit)]
+        fitted = any(r in current for p in c.params for r in p.refs)
+        act = [k for k, lg in enumerate(fit_logs)
+               if _acts_on(c, lg, None if fitted else bases[k][0], circuit)]
         if not act:
             continue                  # acts on none of the logs: evidence 0
         gs = groups(params + c.params)

@@ -72,6 +72,38 @@ def test_blocked_pump_settles_at_relief_pressure_of_its_slope(extra):
     assert r["vol.p"].max() < 21.5e6
 
 
+@pytest.mark.parametrize("droop", ["", "flow_force_gradient: 2e-9,"])
+def test_relief_passes_nothing_below_shut_below_and_flows_above(droop):
+    """``shut_below`` (what diagnose relies on to skip a relief's probe where
+    it cannot open): the kernel's flow is exactly 0 a few Pa below it and not
+    0 just above the end of the rounded corner; for the setting and flow
+    gradient of the valve and for others put in their place."""
+    import hydrasim
+    from tests.conftest import circuit
+
+    def flow(dp, crack=20e6, k_cs=1e-8):
+        c = circuit(f"""
+            simulation: {{t_end: 0.05 s, output_step: 1 ms}}
+            components:
+              hi: {{type: pressure_source, pressure: {101325 + dp}}}
+              rv: {{type: relief_valve, cracking_pressure: {crack}, flow_gradient: {k_cs},
+                    max_flow: 0.01, {droop}}}
+              tank: {{type: tank}}
+            connections:
+              - [hi.port, rv.P]
+              - [rv.T, tank.port]
+        """)
+        r = hydrasim.simulate(c)
+        assert r["rv.P.p"][-1] - r["rv.T.p"][-1] == pytest.approx(dp, abs=1e-3)
+        return c.component("rv"), float(np.max(np.abs(r["rv.q"])))
+    rv, _ = flow(1e6)
+    for crack, k_cs in ((20e6, 1e-8), (19e6, 1e-8), (20e6, 2e-9)):
+        shut = rv.shut_below(crack, k_cs)
+        assert 0.0 < 20e6 - shut < 0.2 * 20e6
+        assert flow(shut - 5.0, crack, k_cs)[1] == 0.0
+        assert flow(crack, crack, k_cs)[1] > 0.0
+
+
 def test_check_valve_blocks_reverse_and_opens_forward():
     r = run("""
         simulation: {t_end: 0.2 s, output_step: 1 ms}
