@@ -26,8 +26,8 @@ One round:
    gain is simulated only on the logs where that command moves (is not
    zero), a valve's spool lag only where its command does, a relief's
    setting and override only where the base run brings it within 7 % of
-   its setting: elsewhere the replay is the base run's, exactly
-   (:func:`_acts_on`);
+   its setting or to where the probe's opening starts: elsewhere the
+   replay is the base run's, exactly (:func:`_acts_on`);
 3. the best-ranked candidates are each **fitted** (their parameters plus the
    baseline's and the accepted effects', jointly; a one-parameter candidate
    from the best point of a scan across its bounds, :func:`_scan_start`) on
