@@ -337,7 +337,8 @@ def main(argv=None):
                               f"{r.wall_fits:.0f} s" for k, r in enumerate(d.rounds, 1))
         print(f"machine: {machine()}\ndiagnose, 3 free-air excavator logs + 1 holdout, "
               f"{os.cpu_count()} processes: median {med:.0f} s of {args.repeat} (min {lo:.0f}, "
-              f"max {hi:.0f}); added {', '.join(d.accepted) or 'nothing'}\n  last run: "
+              f"max {hi:.0f}); added {', '.join(d.accepted) or 'nothing'}; {d.runs:,} "
+              f"simulations of one log a run ({d.repeats} asked again, handed back)\n  last run: "
               f"{per_round}")
         return
     if args.calibration:

@@ -266,7 +266,8 @@ def cmd_diagnose(args) -> int:
     new = calibrated_text(text, written, header)
     hydrasim.loads_circuit(new, improved)
     atomic_write(improved, new)
-    print(f"\nwrote {improved} and {folder}/ (report.md, residual plots) in {d.wall:.1f} s")
+    print(f"\nwrote {improved} and {folder}/ (report.md, residual plots) in {d.wall:.1f} s "
+          f"({d.runs:,} simulations of one log)")
     return 0
 
 

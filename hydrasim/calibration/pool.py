@@ -105,6 +105,7 @@ class SimPool:
         self.workers = workers or os.cpu_count() or 1
         self._jobs: OrderedDict = OrderedDict()     # job -> its future (REMEMBER)
         self._jobs_lock = threading.Lock()
+        self.runs = 0                               # jobs run (simulations)
         self.repeats = 0                            # jobs handed back, not run again
         if self.workers > 1:
             self._ex = ProcessPoolExecutor(self.workers, initializer=_init_worker,
@@ -142,6 +143,7 @@ class SimPool:
             f = Future()
             f.set_result(self._local.run(job))
         with self._jobs_lock:
+            self.runs += 1
             self._jobs[job] = f
             while len(self._jobs) > REMEMBER:
                 self._jobs.popitem(last=False)

@@ -114,6 +114,8 @@ class Diagnosis:
     start_params: list = field(default_factory=list)    # the (calibrated) baseline
     start_values: np.ndarray = None
     dropped: list = field(default_factory=list)   # (effect, holdout cost change without it)
+    runs: int = 0              # simulations of one log each (a measure of work the host's
+    repeats: int = 0           # speed does not move); jobs asked for again, handed back
 
     @property
     def accepted(self) -> list[str]:
@@ -400,7 +402,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     finally:
         pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
-                     after_hold, time.perf_counter() - t0, start_params, start_values, dropped)
+                     after_hold, time.perf_counter() - t0, start_params, start_values, dropped,
+                     pool.runs + ctx.local_runs, pool.repeats)
 
 
 @dataclass
@@ -419,6 +422,7 @@ class _Context:
     min_evidence: float
     groups: object
     say: Callable[[str], None]
+    local_runs: int = 0        # the rounds' reference runs outside the pool
 
 
 @dataclass
@@ -489,6 +493,7 @@ def _round(ctx: _Context, path: _Path):
     # probes and their reference run at the circuit's own tolerance (an effect's
     # change is far above that solver error); fits run at rtol
     bases = _base_runs(circuit, fit_logs, params, values, channels, probe_rtol)
+    ctx.local_runs += 1 + len(fit_logs)       # the signatures' log and the base runs
     e_probe = residual_pair(bases, coarse)
     pool_c = [c for c in lib if c.name not in rejected and
               c.name not in {a.name for a in accepted}]

@@ -118,9 +118,10 @@ def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs) -> str:
     md = [f"# diagnose: {os.path.basename(circuit_path)}", "",
           f"- fit logs: {', '.join(lg.name for lg in logs)}",
           f"- holdout logs: {', '.join(lg.name for lg in holdout) or 'none (AIC on the fit logs)'}",
-          f"- effects added: {', '.join(d.accepted) or 'none'}; {d.wall:.1f} s"
+          f"- effects added: {', '.join(d.accepted) or 'none'}"
           + (f" (no longer significant with the later ones in: {', '.join(d.faded)})"
-             if d.faded else ""), "",
+             if d.faded else ""),
+          f"- {d.wall:.1f} s, {d.runs:,} simulations of one log", "",
           "## Rounds", "", "```", text(d), "```", "", "## Fitted parameters", "",
           "| parameter | value | 95 % interval | unit |", "|---|---|---|---|"]
     for p, v, (a, b) in zip(d.params, d.values, d.ci95):

@@ -65,6 +65,7 @@ def test_a_job_asked_for_again_is_not_run_again(logs, workers):
                   pool.submit(logs[0], refs, None, x, 1e-5),
                   pool.submit(logs[1], refs, None, x, 1e-6)]
         assert all(f is not first for f in others) and pool.repeats == 1
+        assert pool.runs == 4
         rs = ReplaySet(c, logs[:1], [[r] for r in refs], rtol=1e-6, pool=pool)
         (rp, sim), = rs.runs(x)
         assert pool.repeats == 2 and rp.runs == 1      # counted as the set's run

@@ -389,6 +389,9 @@ def test_a_diagnosis_on_two_cores_is_the_diagnosis_on_one(tmp_path):
     assert np.array_equal(one.values, two.values)
     assert [r.evidence for r in one.rounds] == [r.evidence for r in two.rounds]
     assert [m.nrmse for m in one.after_holdout] == [m.nrmse for m in two.after_holdout]
+    # the work is the same too: the simulations counted (pool jobs run and the rounds'
+    # reference runs) and the jobs handed back
+    assert one.runs == two.runs > 0 and one.repeats == two.repeats > 0
 
 
 def test_the_dig_example_carries_over_what_a_free_air_diagnosis_changed(tmp_path):
