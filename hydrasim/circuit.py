@@ -28,9 +28,18 @@ class Settings:
     max_step: float = 0.0          # 0: unbounded
     max_steps: int = 2_000_000     # IDA steps per segment before giving up
     p_limit: float = 1e9           # a pressure above this stops the run (no relief?)
+    #: IDA's local error test on the algebraic states as well (SUNDIALS'
+    #: default) or, False, on the differential states only: an index-1
+    #: circuit's algebraic states (node pressures without volume, the
+    #: linkage's cylinder speeds) are solved from the differential ones at
+    #: every step, so testing them again only shortens steps (15-30 % fewer
+    #: residual calls on the excavator at the same accuracy against an
+    #: rtol 1e-9 run, docs/benchmarks.md; OpenModelica's IDA default). The
+    #: sksundae solver path always tests every state.
+    algebraic_error_test: bool = False
 
     UNITS = {"t_end": "s", "output_step": "s", "rtol": "1", "max_step": "s", "max_steps": "1",
-             "p_limit": "Pa"}
+             "p_limit": "Pa", "algebraic_error_test": "bool"}
 
     def faults(self) -> list[tuple[str, str]]:
         """(setting, message) for every value outside its sensible range."""

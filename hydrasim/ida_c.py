@@ -277,6 +277,7 @@ class _Lib:
         f("ida", "IDASetId", i, vp, vp)
         f("ida", "IDASetMaxNumSteps", i, vp, l_)
         f("ida", "IDASetMaxStep", i, vp, d)
+        f("ida", "IDASetSuppressAlg", i, vp, i)
         f("ida", "IDASetStopTime", i, vp, d)
         f("ida", "IDASetLinearSolver", i, vp, vp, vp)
         f("ida", "IDASetJacFn", i, vp, vp)
@@ -351,9 +352,13 @@ class IDAError(RuntimeError):
 class Solver:
     """One IDA instance for one assembled model (dense Jacobian from the
     compiled grouped finite differences). Use :meth:`segment` per interval
-    between input breakpoints; call :meth:`close` (or use ``with``)."""
+    between input breakpoints; call :meth:`close` (or use ``with``).
+    ``algebraic_error_test``: whether IDA's local error test covers the
+    algebraic states too (SUNDIALS' default) or the differential ones only
+    (the circuit setting ``simulation.algebraic_error_test``, see
+    :class:`hydrasim.circuit.Settings`)."""
 
-    def __init__(self, model, rtol, atol, max_step=0.0):
+    def __init__(self, model, rtol, atol, max_step=0.0, algebraic_error_test=True):
         if not AVAILABLE:
             raise RuntimeError("the SUNDIALS C libraries of scikit-sundae were not found")
         from hydrasim.assembly.jacobian import plan_for
@@ -395,6 +400,8 @@ class Solver:
         self.mem = C.c_void_p(lib.IDACreate(self.ctx))
         self.rtol = rtol
         self.max_step = max_step
+        self.algebraic_error_test = bool(algebraic_error_test)
+        self.has_algebraic = len(model.algebraic_idx) > 0
         self.started = False
         self.nsteps = self.nfev = self.njev = 0
         self.on_chunk = None       # called with t after every 4096 steps (progress)
@@ -440,6 +447,8 @@ class Solver:
             self._check(lib.IDASetLinearSolver(self.mem, self.LS, self.A), "IDASetLinearSolver")
             self._check(lib.IDASetJacFn(self.mem, C.c_void_p(_jac_c.address)), "IDASetJacFn")
             self._check(lib.IDASetMaxNumSteps(self.mem, 10 ** 9), "IDASetMaxNumSteps")
+            if not self.algebraic_error_test and self.has_algebraic:
+                self._check(lib.IDASetSuppressAlg(self.mem, 1), "IDASetSuppressAlg")
             if self.max_step > 0:
                 self._check(lib.IDASetMaxStep(self.mem, self.max_step), "IDASetMaxStep")
             self.started = True

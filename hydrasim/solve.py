@@ -92,7 +92,7 @@ class _SksundaeBackend:
 
     name = "sksundae"
 
-    def __init__(self, model, rtol, atol, max_step):
+    def __init__(self, model, rtol, atol, max_step, algebraic_error_test=True):
         self.model = model
         self.fn = _Residual(model)
         self.opts = dict(rtol=rtol, atol=atol, calc_initcond="yp0", linsolver="dense",
@@ -103,6 +103,7 @@ class _SksundaeBackend:
             self.opts["max_step"] = max_step
         self.atol, self.rtol = atol, rtol
         self.nsteps = self.nfev = self.njev = 0
+        self.error_test = "all states"        # sksundae cannot leave the algebraic ones out
 
     def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000, hi=None):
         from sksundae.ida import IDA     # imported here: it pulls in scipy.optimize (0.3 s)
@@ -141,11 +142,13 @@ class _CBackend:
 
     name = "sundials"
 
-    def __init__(self, model, rtol, atol, max_step):
+    def __init__(self, model, rtol, atol, max_step, algebraic_error_test=True):
         from hydrasim import ida_c
         self.model = model
         self.ida_c = ida_c
-        self.s = ida_c.Solver(model, rtol, atol, max_step)
+        self.s = ida_c.Solver(model, rtol, atol, max_step, algebraic_error_test)
+        self.error_test = "all states" if self.s.algebraic_error_test or \
+            not self.s.has_algebraic else "differential states"
 
     def segment(self, a, b, y, yp, t_hold, ic_step, max_steps=2_000_000, hi=None):
         ida_c = self.ida_c
@@ -211,7 +214,8 @@ def _backend(name: str | None):
 def simulate(circuit: Circuit | Model, t_end: float | None = None,
              output_step: float | None = None, rtol: float | None = None,
              max_step: float | None = None, progress=None, solver: str | None = None,
-             stop: tuple[str, float] | None = None) -> Result:
+             stop: tuple[str, float] | None = None,
+             algebraic_error_test: bool | None = None) -> Result:
     """Simulate a circuit (or an assembled model) from t = 0 to ``t_end``.
 
     Defaults come from the circuit's ``simulation:`` settings. ``progress``,
@@ -226,6 +230,12 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     that state reaches the value (e.g. ``("autodig.clear", 0.05)``: the
     bucket out of the ground); the result then ends at the last output time
     before it, and ``provenance["status"]`` says where it stopped.
+    ``algebraic_error_test`` (default: the setting, off): see
+    :class:`~hydrasim.circuit.Settings`. A run that fails in IDA's steps with
+    the algebraic states left out of the error test is run again with every
+    state tested before the failure is reported (``stats["error_test"]``
+    says so): leaving them out lets the steps grow past what the Newton
+    iteration on a stiff passage node can follow in a few fitted cases.
     """
     model = circuit if isinstance(circuit, Model) else assemble(circuit)
     circ = model.circuit
@@ -234,6 +244,8 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     dt = float(st.output_step if output_step is None else output_step)
     rtol = float(st.rtol if rtol is None else rtol)
     max_step = float(st.max_step if max_step is None else max_step)
+    alg_test = bool(st.algebraic_error_test if algebraic_error_test is None
+                    else algebraic_error_test)
     if not (t_end > 0 and dt > 0):
         raise SolverError(f"t_end ({t_end:g} s) and output_step ({dt:g} s) must be positive",
                           0.0, [])
@@ -253,7 +265,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     hi = state_limits(model, float(st.p_limit))
     hi_run, stop_at = _stop_limits(model, hi, stop)
     try:
-        backend = _backend(solver)(model, rtol, atol, max_step)
+        backend = _backend(solver)(model, rtol, atol, max_step, alg_test)
     except KeyboardInterrupt:         # while loading or compiling the solver
         raise Interrupted(0.0, None) from None
     if progress is not None and hasattr(backend, "s"):
@@ -287,6 +299,13 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
             if fail is not None and fail.kind == "range" and _reached(stop_at, st_y[-1], hi):
                 stopped = _trim_at_stop(stop_at, ts, ys, yps, float(st_t[-1]))
                 break
+            if fail is not None and fail.kind == "step" and \
+                    backend.error_test == "differential states":
+                retry = simulate(model, t_end, output_step, rtol, max_step, progress, solver, stop,
+                                 algebraic_error_test=True)
+                retry.stats["error_test"] = (f"all states (the run with the differential "
+                                             f"states only failed at t = {fail.t:.6g} s)")
+                return retry
             if fail is not None:
                 partial = _result(model, ts, ys, yps, {}, st, t_end) \
                     if ts and sum(map(len, ts)) else None
@@ -330,7 +349,7 @@ def simulate(circuit: Circuit | Model, t_end: float | None = None,
     wall = _time.perf_counter() - wall0
     stats = {"nfev": backend.nfev, "njev": backend.njev, "steps": backend.nsteps,
              "wall_time": wall, "segments": len(edges) - 1, "n_states": model.n, "rtol": rtol,
-             "solver": backend.name}
+             "solver": backend.name, "error_test": backend.error_test}
     result = _result(model, ts, ys, yps, stats, st, t_end)
     if stopped is not None:
         result.provenance["status"] = (f"stopped: {stop[0]} reached {stop[1]:g} at "

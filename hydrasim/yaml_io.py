@@ -254,6 +254,13 @@ def _dataclass_from(cls, spec, section, errs, doc):
             errs.add(f"unknown {section} setting {k!r}", line, col,
                      suggest(k, cls.UNITS) or f"known: {', '.join(cls.UNITS)}")
             continue
+        if cls.UNITS[k] == "bool":
+            if isinstance(v, bool):
+                setattr(obj, k, v)
+            else:
+                errs.add(f"{section}.{k}: expected true or false, got {v!r}", line, col)
+                unread.add(k)
+            continue
         try:
             setattr(obj, k, to_si(v, cls.UNITS[k]))
         except UnitError as exc:

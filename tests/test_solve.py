@@ -118,3 +118,60 @@ def test_stop_condition_ends_the_run_where_the_state_reaches_its_value(solver):
 def test_stop_condition_on_an_unknown_state_is_explained():
     with pytest.raises(hydrasim.HydrasimError, match="did you mean 'clock.value'"):
         hydrasim.simulate(circuit(STOP_CIRCUIT), stop=("clock.valu", 0.7))
+
+
+def test_algebraic_states_out_of_the_error_test_cost_fewer_steps_not_accuracy():
+    """Two open-centre sections in series: the passage between them has no
+    volume (an algebraic pressure). Left out of IDA's error test (the
+    default) the run takes fewer steps and stays as close to an rtol 1e-9
+    run as the run that tests every state; with the error test on every
+    state the C path takes sksundae's steps exactly."""
+    from hydrasim import ida_c
+    from tests.conftest import ROOT
+    c = hydrasim.load_circuit(ROOT / "circuits" / "open_centre_two_sections.yaml")
+    from hydrasim.assembly import assemble
+    assert len(assemble(c).algebraic_idx) > 0
+    names = ["lift.p_cap", "push.p_cap", "pump.p", "node:centre.p", "lift.x", "push.x"]
+    ref = hydrasim.simulate(c, rtol=1e-9)
+
+    def error(r):
+        return max(float(np.max(np.abs(r[n] - ref[n])) / np.ptp(ref[n])) for n in names)
+
+    fast = hydrasim.simulate(c)
+    c.settings.algebraic_error_test = True
+    every = hydrasim.simulate(c)
+    assert fast.stats["error_test"] == "differential states"
+    assert every.stats["error_test"] == "all states"
+    assert fast.stats["steps"] < 0.9 * every.stats["steps"]
+    assert error(fast) < 1e-3 and error(every) < 1e-3
+    if ida_c.AVAILABLE:
+        b = hydrasim.simulate(c, solver="sksundae")
+        assert b.stats["error_test"] == "all states"
+        assert every.stats["solver"] == "sundials" and b.stats["steps"] == every.stats["steps"]
+
+
+def test_a_step_failure_without_the_algebraic_error_test_is_run_again_with_it(monkeypatch):
+    """The retry of :func:`hydrasim.simulate`: a run whose steps fail with
+    the algebraic states out of the error test (here made to fail at the
+    start) is run again testing every state; the answer is that
+    run's, and the stats say why."""
+    from hydrasim import ida_c, solve
+    from tests.conftest import ROOT
+    if not ida_c.AVAILABLE:
+        pytest.skip("SUNDIALS C libraries of scikit-sundae not found")
+    c = hydrasim.load_circuit(ROOT / "circuits" / "open_centre_two_sections.yaml")
+    every = hydrasim.simulate(c, algebraic_error_test=True)
+    real = solve._CBackend.segment
+
+    def failing(self, a, b, y, yp, *args):
+        if self.error_test == "differential states":
+            return (np.array([a]), y[None, :], yp[None, :],
+                    solve._Failure("step", a, "IDA_CONV_FAIL (made up)", ["pump.p"]))
+        return real(self, a, b, y, yp, *args)
+
+    monkeypatch.setattr(solve._CBackend, "segment", failing)
+    r = hydrasim.simulate(c)
+    assert r.stats["error_test"].startswith("all states (the run with the differential "
+                                            "states only failed at t = ")
+    assert r.stats["steps"] == every.stats["steps"]
+    np.testing.assert_array_equal(r["lift.p_cap"], every["lift.p_cap"])

@@ -98,3 +98,12 @@ def test_missing_required_parameter_names_unit():
     err = errors_of("components:\n  v: {type: volume}\n")
     assert "missing required parameter 'volume'" in str(err)
     assert "m^3" in str(err)
+
+
+def test_a_switch_setting_takes_true_or_false_only():
+    ok = circuit("simulation: {algebraic_error_test: true}\n" + GOOD)
+    assert ok.settings.algebraic_error_test is True
+    assert circuit(GOOD).settings.algebraic_error_test is False       # the default
+    msg = str(errors_of("simulation:\n  algebraic_error_test: 1\n" + GOOD))
+    assert "test.yaml:2:" in msg
+    assert "simulation.algebraic_error_test: expected true or false, got 1" in msg
