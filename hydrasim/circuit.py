@@ -30,8 +30,8 @@ class Settings:
     p_limit: float = 1e9           # a pressure above this stops the run (no relief?)
     #: IDA's local error test on the algebraic states as well (SUNDIALS'
     #: default) or, False, on the differential states only: an index-1
-    #: circuit's algebraic states (node pressures without volume, the
-    #: linkage's cylinder speeds) are solved from the differential ones at
+    #: circuit's algebraic states (node pressures without volume, a
+    #: first-order spool's velocity) are solved from the differential ones at
     #: every step, so testing them again only shortens steps (15-30 % fewer
     #: residual calls on the excavator at the same accuracy against an
     #: rtol 1e-9 run, docs/benchmarks.md; OpenModelica's IDA default). The
