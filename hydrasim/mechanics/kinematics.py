@@ -37,8 +37,12 @@ NG = 39
 
 @njit(cache=True)
 def _rot(phi, x, z):
-    c = math.cos(phi)
-    s = math.sin(phi)
+    return _rot_cs(math.cos(phi), math.sin(phi), x, z)
+
+
+@njit(cache=True)
+def _rot_cs(c, s, x, z):
+    """(x, z) turned by the angle whose cosine and sine are c, s."""
     return c * x - s * z, s * x + c * z
 
 
@@ -142,34 +146,47 @@ def tooth_tip(G, q):
 def dynamics(G, q, qd, payload):
     """Mass matrix M (3x3), velocity-product forces h (3) and gravity forces
     g (3) of the chain: M qdd + h = g + tau. ``payload`` [kg] sits at the
-    bucket's CoM."""
-    M = np.zeros((3, 3))
-    h = np.zeros(3)
-    gq = np.zeros(3)
-    phi = np.empty(3)
-    phi[0] = q[0]
-    phi[1] = q[0] + q[1]
-    phi[2] = phi[1] + q[2]
-    om = np.empty(3)
+    bucket's CoM.
+
+    Called in every residual: one array holds M, h, g and the working
+    vectors (views of it; a small array each cost as much as the
+    arithmetic), and each absolute link angle's cosine and sine are taken
+    once."""
+    S = np.zeros(39)
+    M = S[0:9].reshape((3, 3))
+    h = S[9:12]
+    gq = S[12:15]
+    cph = S[15:18]                          # cos, sin of the absolute link angles
+    sph = S[18:21]
+    om = S[21:24]                           # absolute link rates
+    wx = S[24:27]                           # world vectors: links before i, then CoM of i
+    wz = S[27:30]
+    Jx = S[30:33]                           # Jacobian of link i's CoM
+    Jz = S[33:36]
+    lx = S[36:39]                           # link vectors in their frames (x only)
+    phi = q[0]
+    for k in range(3):
+        if k > 0:
+            phi = phi + q[k]
+        cph[k] = math.cos(phi)
+        sph[k] = math.sin(phi)
     om[0] = qd[0]
     om[1] = qd[0] + qd[1]
     om[2] = om[1] + qd[2]
-    lx = np.array([G[4], G[9], 0.0])        # link vectors in their frames (x only)
+    lx[0] = G[4]
+    lx[1] = G[9]
     grav = G[38]
     for i in range(3):
         m = G[23 + 4 * i] + (payload if i == 2 else 0.0)
         cx, cz, inertia = G[24 + 4 * i], G[25 + 4 * i], G[26 + 4 * i]
-        # world vectors w_k: links before i, then the CoM offset of link i
-        wx = np.empty(3)
-        wz = np.empty(3)
         for k in range(i + 1):
             if k < i:
-                wx[k], wz[k] = _rot(phi[k], lx[k], 0.0)
+                wx[k], wz[k] = _rot_cs(cph[k], sph[k], lx[k], 0.0)
             else:
-                wx[k], wz[k] = _rot(phi[k], cx, cz)
+                wx[k], wz[k] = _rot_cs(cph[k], sph[k], cx, cz)
         # Jacobian of the CoM: column j = perp(sum_{k=j..i} w_k)
-        Jx = np.zeros(3)
-        Jz = np.zeros(3)
+        Jx[:] = 0.0
+        Jz[:] = 0.0
         for j in range(i + 1):
             sx = 0.0
             sz = 0.0
