@@ -123,13 +123,14 @@ def test_stop_condition_on_an_unknown_state_is_explained():
 def test_algebraic_states_out_of_the_error_test_cost_fewer_steps_not_accuracy():
     """Two open-centre sections in series: the passage between them has no
     volume (an algebraic pressure). Left out of IDA's error test (the
-    default) the run takes fewer steps and stays as close to an rtol 1e-9
-    run as the run that tests every state; with the error test on every
-    state the C path takes sksundae's steps exactly."""
+    default) the run takes fewer steps and stays within 1e-3 of each
+    trace's range of an rtol 1e-9 run, as the run that tests every state
+    does; with the error test on every state the C path takes sksundae's
+    steps exactly."""
     from hydrasim import ida_c
+    from hydrasim.assembly import assemble
     from tests.conftest import ROOT
     c = hydrasim.load_circuit(ROOT / "circuits" / "open_centre_two_sections.yaml")
-    from hydrasim.assembly import assemble
     assert len(assemble(c).algebraic_idx) > 0
     names = ["lift.p_cap", "push.p_cap", "pump.p", "node:centre.p", "lift.x", "push.x"]
     ref = hydrasim.simulate(c, rtol=1e-9)
