@@ -32,9 +32,10 @@ class Settings:
     #: default) or, False, on the differential states only: an index-1
     #: circuit's algebraic states (node pressures without volume, a
     #: first-order spool's velocity) are solved from the differential ones at
-    #: every step, so testing them again only shortens steps (15-30 % fewer
-    #: residual calls on the excavator at the same accuracy against an
-    #: rtol 1e-9 run, docs/benchmarks.md; OpenModelica's IDA default). The
+    #: every step, so testing them again only shortens steps (15-35 % fewer
+    #: residual calls on the excavator, errors against an rtol 1e-9 run of
+    #: the same size, docs/benchmarks.md; OpenModelica's IDA default). A run
+    #: whose steps fail without them is run again with them (simulate). The
     #: sksundae solver path always tests every state.
     algebraic_error_test: bool = False
 
