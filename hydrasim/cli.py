@@ -3,7 +3,8 @@
     hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
     hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
     hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
-    hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [-o report_dir]
+    hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [--oil-column] [-o report_dir]
+    hydrasim oil-column CIRCUIT.yaml LOG.csv... [-o MEASURED.yaml]
     hydrasim plan CIRCUIT.yaml [--candidates 100] [--scheduler ADDRESS] [-o report_dir]
     hydrasim surrogate train CIRCUIT.yaml LOG.csv... [--holdout LOG.csv] [-o nets.json]
     hydrasim surrogate evaluate NETS.json CIRCUIT.yaml LOG.csv...
@@ -248,6 +249,7 @@ def cmd_diagnose(args) -> int:
                  effects=args.effects.split(",") if args.effects else None,
                  max_effects=args.max_effects, top_k=args.top_k, workers=args.workers,
                  min_gain=args.min_gain, lookahead=args.lookahead,
+                 oil_column=args.oil_column,
                  progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(drep.text(d))
     os.makedirs(folder, exist_ok=True)
@@ -256,11 +258,17 @@ def cmd_diagnose(args) -> int:
     atomic_write(os.path.join(folder, "report.md"), drep.markdown(d, args.circuit, logs, holdout,
                                                                   pngs))
     written = file_values(circuit, [(r, v) for p, v in zip(d.params, d.values) for r in p.refs])
+    if d.oil_column_applied:         # the measured oil column, unless the loop refitted it
+        fitted = {k for k, _, _ in written}
+        written = [w for w in d.oil_column.changes(circuit) if w[0] not in fitted] + written
     header = [f"diagnosed by hydrasim {hydrasim.__version__} on {now_iso()} from {args.circuit} "
               f"(sha256 {file_sha256(args.circuit)})",
               "fit logs: " + ", ".join(args.logs) + "; holdout: " +
               (", ".join(args.holdout) if args.holdout else "none"),
               "effects added: " + (", ".join(d.accepted) or "none")]
+    if d.oil_column_applied:
+        header.append("oil column measured from the fit logs' held cylinders: "
+                      + "; ".join(d.oil_column_applied))
     with open(args.circuit, encoding="utf-8") as f:
         text = f.read()
     new = calibrated_text(text, written, header)
@@ -268,6 +276,41 @@ def cmd_diagnose(args) -> int:
     atomic_write(improved, new)
     print(f"\nwrote {improved} and {folder}/ (report.md, residual plots) in {d.wall:.1f} s "
           f"({d.runs:,} simulations of one log)")
+    return 0
+
+
+def cmd_oil_column(args) -> int:
+    import hydrasim
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.diagnose import oil_column as OC
+    from hydrasim.fielddata import read_log
+    from hydrasim.result import atomic_write, file_sha256, now_iso
+    circuit = hydrasim.load_circuit(args.circuit)
+    if args.output:
+        guard_outputs([args.output], [args.circuit] + list(args.logs))
+    logs = [read_log(p) for p in args.logs]
+    oc = OC.measure(circuit, logs, settle=_si(args.settle, "s", "--settle"))
+    print(oc.text())
+    for c in oc.chambers:
+        print(f"    {c.log:24s} {c.actuator:12s} {c.side} {c.t0:6.2f}-{c.t1:6.2f} s  "
+              f"{c.pressure / 1e6:6.2f} MPa  swept {1e3 * c.volume:6.2f} L  dp/dx "
+              f"{c.stiffness / 1e9:+7.3f} MPa/mm  lag {1e3 * c.lag:5.2f} ms  r {c.r:.4f}")
+    changes = oc.changes(circuit)
+    if not args.output:
+        return 0 if oc.identified else 1
+    if not changes:
+        raise HydrasimError(f"nothing written to {args.output}: the oil column was not "
+                            "identified from these logs")
+    with open(args.circuit, encoding="utf-8") as f:
+        text = f.read()
+    header = [f"oil column measured by hydrasim {hydrasim.__version__} on {now_iso()} from "
+              f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
+              "logs: " + ", ".join(args.logs)] + \
+        [f"  {line}" for line in OC.apply(hydrasim.load_circuit(args.circuit), oc)]
+    new = calibrated_text(text, changes, header)
+    hydrasim.loads_circuit(new, args.output)
+    atomic_write(args.output, new)
+    print(f"\nwrote {args.output} ({args.circuit} is unchanged)")
     return 0
 
 
@@ -575,9 +618,22 @@ def build_parser() -> argparse.ArgumentParser:
                          "ending lower on the holdout is kept (above 1: greedy)")
     dg.add_argument("--min-gain", type=float, default=0.03, help="holdout cost reduction an "
                     "effect must bring to be added (default 0.03)")
+    dg.add_argument("--oil-column", action="store_true", help="first measure the oil column "
+                    "(bulk modulus, port volumes, pressure-reading lag) from the fit logs' held "
+                    "cylinders and set it in the circuit (see 'hydrasim oil-column')")
     dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
     dg.set_defaults(func=cmd_diagnose)
+    oc = sub.add_parser("oil-column", help="measure the oil column from the logs' held "
+                        "cylinders: effective bulk modulus, port volumes, the pressure "
+                        "readings' lag, the ring-down's friction (no simulation)")
+    oc.add_argument("circuit", help="circuit YAML with a 'channels:' map")
+    oc.add_argument("logs", nargs="+", help="field log CSV(s)")
+    oc.add_argument("--settle", default="0.3 s", help="a command zero this long shuts its "
+                    "valve's ports (default 0.3 s)")
+    oc.add_argument("-o", "--output", help="write the circuit with the measured values to "
+                    "this new file (default: only report)")
+    oc.set_defaults(func=cmd_oil_column)
     pl = sub.add_parser("plan", help="plan a dig: simulate candidate AutoDig digs, keep the "
                         "best by utility of volume, time and energy")
     pl.add_argument("circuit", help="AutoDig excavator circuit, e.g. "

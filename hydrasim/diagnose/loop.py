@@ -116,6 +116,13 @@ class Diagnosis:
     dropped: list = field(default_factory=list)   # (effect, holdout cost change without it)
     runs: int = 0              # simulations of one log each (a measure of work the host's
     repeats: int = 0           # speed does not move); jobs asked for again, handed back
+    # the oil column measured from the fit logs' held cylinders (oil_column=True):
+    # the analysis, the changes made to the circuit before the loop ("key: old ->
+    # new"; none if it was not identified or raised the holdout cost) and the
+    # costs (fit, holdout) of the circuit as given and as measured
+    oil_column: object = None
+    oil_column_applied: list = field(default_factory=list)
+    oil_column_costs: tuple = ()
 
     @property
     def accepted(self) -> list[str]:
@@ -301,7 +308,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
              max_effects: int = 3, top_k: int = 3, min_gain: float = 0.03,
              min_evidence: float = 0.02, workers: int | None = None,
              rtol: float | None = None, effects: list[str] | None = None,
-             coarse: float = 0.2, lookahead: float = 0.8,
+             coarse: float = 0.2, lookahead: float = 0.8, oil_column: bool = False,
              progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Find, fit and add the effects the circuit lacks (see module docstring).
 
@@ -313,12 +320,24 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     followed one round further on both (module docstring, step 4; above 1:
     never, the greedy loop); ``progress``: called with a line of text as
     the diagnosis goes (the start, each round's evidence and fits, a close
-    round, the backward step), for a user watching a run of minutes."""
+    round, the backward step), for a user watching a run of minutes;
+    ``oil_column``: first measure the oil column from the fit logs' held
+    cylinders (:mod:`hydrasim.diagnose.oil_column`: the effective bulk
+    modulus, the port volumes, the pressure readings' lag) and set it in
+    (a copy of) the circuit if that does not raise the holdout cost (the fit
+    cost without holdout logs), and leave out of the library the effects it
+    measured (:data:`OIL_COLUMN_EFFECTS`, and the lossy hose wall when the oil
+    loses nothing); the before metrics are the given circuit's."""
     t0 = time.perf_counter()
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
     probe_rtol = float(circuit.settings.rtol)
     workers = workers or os.cpu_count() or 1
+    say = progress or (lambda line: None)
+    oc, oc_applied, oc_costs, given = None, [], (), None
+    if oil_column:
+        circuit, given, oc, oc_applied, oc_costs = _with_oil_column(
+            circuit, fit_logs, holdout, channels, rtol, workers, say)
     params = list(baseline or [])
     values = np.array([p.nominal for p in params], float)
     ci = np.zeros((len(params), 2))
@@ -340,10 +359,16 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             cost_hold = _cost(hold_rs.residual(values))
             before_hold = hold_rs.metrics(values)
         before_fit = fit_rs.metrics(values)
+        if given is not None:           # the metrics before are the given circuit's
+            before_fit, before_hold = given
         lib = [c for c in candidates(circuit, channels)
                if effects is None or c.effect in effects]
+        measured = _measured_effects(oc) if oc_applied else set()
+        if measured:
+            lib = [c for c in lib if c.effect not in measured]
+            say("oil column measured: " + ", ".join(sorted(measured)) + " left out of the "
+                "library")
         _fill_offsets(lib, fit_logs)
-        say = progress or (lambda line: None)
         say(f"diagnose: {len(lib)} candidate effects, {len(fit_logs)} fit and "
             f"{len(holdout)} holdout logs, {pool.workers} processes; start: fit cost "
             f"{cost_fit:.4g}" + (f", holdout cost {cost_hold:.4g}" if holdout else ""))
@@ -403,7 +428,56 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped,
-                     pool.runs + ctx.local_runs, pool.repeats)
+                     pool.runs + ctx.local_runs, pool.repeats, oc, oc_applied, oc_costs)
+
+
+#: the effects whose physics a measured oil column pins: its stiffness (oil, air,
+#: hose walls, lumped in the measured bulk modulus: one value fits every chamber
+#: at every pressure) and, when it finds no oil-side loss, the lossy hose wall
+OIL_COLUMN_EFFECTS = ("bulk_modulus", "entrained_air", "hose_compliance")
+
+
+def _measured_effects(oc) -> set:
+    """The library effects a measured oil column leaves nothing to find for."""
+    out = set(OIL_COLUMN_EFFECTS)
+    if oc.lossless:
+        out.add("hose_viscoelasticity")
+    return out
+
+
+def _with_oil_column(circuit, fit_logs, holdout, channels, rtol, workers, say):
+    """(circuit to diagnose, metrics of the given circuit (fit, holdout) or
+    None, the oil column, the changes applied, the costs (fit given, fit
+    measured, holdout given, holdout measured))."""
+    from hydrasim.diagnose import oil_column as OC
+    oc = OC.measure(circuit, fit_logs)
+    say(oc.text())
+    if not oc.identified:
+        return circuit, None, oc, [], ()
+    measured = copy.deepcopy(circuit)
+    changes = OC.apply(measured, oc)
+    costs, metrics = [], []
+    for c in (circuit, measured):
+        pool = SimPool(c, list(fit_logs) + list(holdout), None, workers)
+        try:
+            pair = []
+            for logs in (fit_logs, holdout):
+                rs = ReplaySet(c, logs, [], channels, None, rtol, pool) if logs else None
+                pair.append((_cost(rs.residual(np.zeros(0))), rs.metrics(np.zeros(0)))
+                            if rs else (math.nan, []))
+        finally:
+            pool.shutdown()
+        costs.append((pair[0][0], pair[1][0]))
+        metrics.append((pair[0][1], pair[1][1]))
+    (fit0, hold0), (fit1, hold1) = costs
+    before, after = (hold0, hold1) if holdout else (fit0, fit1)
+    if not after <= before:
+        say(f"oil column: not applied (it raises the {'holdout' if holdout else 'fit'} cost "
+            f"{before:.4g} -> {after:.4g})")
+        return circuit, metrics[0], oc, [], (fit0, fit1, hold0, hold1)
+    say("oil column applied: " + "; ".join(changes) + f" (fit cost {fit0:.4g} -> {fit1:.4g}"
+        + (f", holdout cost {hold0:.4g} -> {hold1:.4g})" if holdout else ")"))
+    return measured, metrics[0], oc, changes, (fit0, fit1, hold0, hold1)
 
 
 @dataclass

@@ -10,8 +10,25 @@ from hydrasim.calibration.fit import ReplaySet
 from hydrasim.diagnose.loop import Diagnosis
 
 
+def oil_column_text(d: Diagnosis) -> list[str]:
+    """The oil column measured before the loop (diagnose(oil_column=True))."""
+    if d.oil_column is None:
+        return []
+    out = [d.oil_column.text()]
+    if d.oil_column_applied:
+        fit0, fit1, hold0, hold1 = d.oil_column_costs
+        out.append("  set in the circuit before the loop: " + "; ".join(d.oil_column_applied))
+        out.append(f"  fit cost {fit0:.4g} -> {fit1:.4g}"
+                   + (f", holdout cost {hold0:.4g} -> {hold1:.4g}" if hold0 == hold0 else ""))
+    elif d.oil_column_costs:
+        fit0, fit1, hold0, hold1 = d.oil_column_costs
+        out.append(f"  not set: it raises the cost (fit {fit0:.4g} -> {fit1:.4g}"
+                   + (f", holdout {hold0:.4g} -> {hold1:.4g})" if hold0 == hold0 else ")"))
+    return out + [""]
+
+
 def text(d: Diagnosis) -> str:
-    out = []
+    out = oil_column_text(d)
     for k, r in enumerate(d.rounds, 1):
         out.append(f"round {k}: evidence (share of the residual each effect removes to first "
                    "order), best first:")
