@@ -64,9 +64,10 @@ def soil_from_statics(circuit, logs) -> E.FEEFit:
 
 
 def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
-    """Set in ``circuit`` every fluid setting and component parameter that the
-    circuit file ``diagnosed`` changed from ``datasheet`` (components of the
-    same name); returns them as "name.param: old -> new"."""
+    """Set in ``circuit`` every fluid setting, component parameter and compared
+    channel's reading (lag, gain, offset) that the circuit file ``diagnosed``
+    changed from ``datasheet`` (components and channels of the same name);
+    returns them as "name.param: old -> new"."""
     a, b = hydrasim.load_circuit(datasheet), hydrasim.load_circuit(diagnosed)
     changed = []
     for f in dataclasses.fields(b.fluid):
@@ -84,6 +85,23 @@ def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
                     not (math.isnan(old) and math.isnan(new)):
                 comps[name].values[key] = new
                 changed.append(f"{name}.{key}: {old:.6g} -> {new:.6g}")
+    # the compared channels' readings (a lag, an offset, a gain the diagnosis set)
+    from hydrasim.compare import channel_map
+    before = {c.column: c for c in channel_map(a)[1]}
+    mine = circuit.channels["compare"]
+    for c in channel_map(b)[1]:
+        o = before.get(c.column)
+        if o is None or c.column not in mine or (c.lag, c.gain, c.offset) == (o.lag, o.gain,
+                                                                               o.offset):
+            continue
+        spec = mine[c.column]
+        spec = dict(spec) if isinstance(spec, dict) else {"trace": spec}
+        for key in ("lag", "gain", "offset"):
+            if getattr(c, key) != getattr(o, key):
+                spec[key] = getattr(c, key)
+                changed.append(f"channel {c.column}.{key}: {getattr(o, key):.6g} -> "
+                               f"{getattr(c, key):.6g}")
+        mine[c.column] = spec
     return changed
 
 

@@ -396,8 +396,9 @@ def test_a_diagnosis_on_two_cores_is_the_diagnosis_on_one(tmp_path):
 
 def test_the_dig_example_carries_over_what_a_free_air_diagnosis_changed(tmp_path):
     """examples/diagnose_digs.py --hydraulics: the values a diagnosed copy of
-    the datasheet circuit changed (here the fluid's bulk modulus and the
-    tank's pressure, written as hydrasim diagnose writes them) are set in
+    the datasheet circuit changed (here the fluid's bulk modulus, the tank's
+    pressure and a pressure reading's lag, written as hydrasim diagnose
+    writes them) are set in
     the soil circuit, and nothing else (unset parameters, NaN in both, are
     not changes)."""
     import importlib.util
@@ -409,10 +410,14 @@ def test_the_dig_example_carries_over_what_a_free_air_diagnosis_changed(tmp_path
     text = text.replace("file: ../linkage/", f"file: {ROOT / 'linkage'}/")
     text = text.replace("  bulk_modulus: 1.5 GPa", "  bulk_modulus: 2.13564e+09 Pa", 1)
     text = text.replace("  tank: {type: tank}", "  tank: {type: tank, pressure: 273207 Pa}", 1)
+    text = text.replace("    arm_cyl.p_cap: arm_cyl.p_cap",
+                        "    arm_cyl.p_cap: {trace: arm_cyl.p_cap, lag: 4.5 ms}", 1)
     diagnosed = tmp_path / "excavator_20t.diagnosed.yaml"
     diagnosed.write_text(text)
     soil = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
     changed = ex.carry_over(soil, str(diagnosed), str(ROOT / "circuits" / "excavator_20t.yaml"))
     assert changed == ["fluid.bulk_modulus: 1.5e+09 -> 2.13564e+09",
-                       "tank.pressure: 101325 -> 273207"]
+                       "tank.pressure: 101325 -> 273207", "channel arm_cyl.p_cap.lag: 0 -> 0.0045"]
     assert soil.fluid.bulk_modulus == 2.13564e9 and soil.component("tank")["pressure"] == 273207.0
+    spec = soil.channels["compare"]["arm_cyl.p_cap"]
+    assert spec["trace"] == "arm_cyl.p_cap" and spec["lag"] == pytest.approx(4.5e-3, rel=1e-12)
