@@ -323,7 +323,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     round, the backward step), for a user watching a run of minutes;
     ``oil_column``: first measure the oil column from the fit logs' held
     cylinders (:mod:`hydrasim.diagnose.oil_column`: the effective bulk
-    modulus, the port volumes, the pressure readings' lag) and set it in
+    modulus, the port volumes, the pressure readings' lag, the cylinders'
+    friction from their ring-downs) and set it in
     (a copy of) the circuit if that does not raise the holdout cost (the fit
     cost without holdout logs), and leave out of the library the effects it
     measured (:data:`OIL_COLUMN_EFFECTS`, and the lossy hose wall when the oil
