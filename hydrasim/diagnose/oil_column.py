@@ -337,8 +337,9 @@ def actuators(circuit: Circuit) -> tuple[list[Actuator], list[str]]:
         p_rod = next((by_trace[f"{n}.p_rod"] for n in names if f"{n}.p_rod" in by_trace), None)
         pos = _position(circuit, names, by_trace, node_of, nodes)
         if p_cap is None or p_rod is None or pos is None:
-            notes.append(f"{names[0]}: the logs read no "
-                         + ("cap and rod pressure" if pos else "position") + " of it")
+            notes.append(f"{names[0]}: no compared channel reads its "
+                         + ("cap and rod pressure (traces CYL.p_cap, CYL.p_rod)" if pos else
+                            "position (a trace CYL.x or a linkage's JOINT_cyl_length)"))
             continue
         side = {}
         for key, node in (("cap", na), ("rod", nb)):

@@ -97,6 +97,10 @@ def test_too_few_windows_is_said_not_guessed(tmp_path):
     oc = OC.measure(hydrasim.load_circuit(LIFT), [one])
     assert not oc.identified and oc.changes(hydrasim.load_circuit(LIFT)) == []
     assert "at least 3" in oc.text()
+    blind = hydrasim.load_circuit(LIFT)                  # no channel reads the position
+    del blind.channels["compare"]["cyl.x"]
+    oc = OC.measure(blind, [one])
+    assert not oc.identified and "no compared channel reads its position" in oc.text()
 
 
 def test_the_excavator_logs_against_their_datasheet():
