@@ -308,7 +308,12 @@ def cmd_oil_column(args) -> int:
               "logs: " + ", ".join(args.logs)] + \
         [f"  {line}" for line in OC.apply(hydrasim.load_circuit(args.circuit), oc)]
     new = calibrated_text(text, changes, header)
-    hydrasim.loads_circuit(new, args.output)
+    try:                                   # the file to be written must load from there
+        hydrasim.loads_circuit(new, args.output)
+    except HydrasimError as exc:
+        raise HydrasimError(f"nothing written: the measured circuit could not be loaded from "
+                            f"{args.output}:\n{exc}\n(a file the circuit names by a relative "
+                            "path is not found from there; write it beside the circuit)") from None
     atomic_write(args.output, new)
     print(f"\nwrote {args.output} ({args.circuit} is unchanged)")
     return 0

@@ -162,3 +162,11 @@ def test_oil_column_on_the_command_line(tmp_path):
     p = run("-o", str(circuit))
     assert p.returncode != 0 and "Traceback" not in p.stderr
     assert circuit.read_bytes() == before
+    # written away from a circuit that names a file by a relative path: refused, said why
+    away = tmp_path / "excavator.measured.yaml"
+    p = subprocess.run([sys.executable, "-m", "hydrasim.cli", "oil-column",
+                        str(ROOT / "circuits" / "excavator_20t.yaml"),
+                        str(FIELD / "boom_updown.csv"), str(FIELD / "arm_inout.csv"),
+                        "-o", str(away)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 1 and "nothing written" in p.stderr and "relative" in p.stderr
+    assert "Traceback" not in p.stderr and not away.exists()
