@@ -86,22 +86,17 @@ def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
                 comps[name].values[key] = new
                 changed.append(f"{name}.{key}: {old:.6g} -> {new:.6g}")
     # the compared channels' readings (a lag, an offset, a gain the diagnosis set)
-    from hydrasim.compare import channel_map
+    from hydrasim.compare import channel_map, set_reading
     before = {c.column: c for c in channel_map(a)[1]}
-    mine = circuit.channels["compare"]
     for c in channel_map(b)[1]:
         o = before.get(c.column)
-        if o is None or c.column not in mine or (c.lag, c.gain, c.offset) == (o.lag, o.gain,
-                                                                               o.offset):
+        if o is None or c.column not in circuit.channels["compare"]:
             continue
-        spec = mine[c.column]
-        spec = dict(spec) if isinstance(spec, dict) else {"trace": spec}
         for key in ("lag", "gain", "offset"):
             if getattr(c, key) != getattr(o, key):
-                spec[key] = getattr(c, key)
+                set_reading(circuit, c.column, key, getattr(c, key))
                 changed.append(f"channel {c.column}.{key}: {getattr(o, key):.6g} -> "
                                f"{getattr(c, key):.6g}")
-        mine[c.column] = spec
     return changed
 
 

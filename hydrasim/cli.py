@@ -305,8 +305,7 @@ def cmd_oil_column(args) -> int:
         text = f.read()
     header = [f"oil column measured by hydrasim {hydrasim.__version__} on {now_iso()} from "
               f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
-              "logs: " + ", ".join(args.logs)] + \
-        [f"  {line}" for line in OC.apply(hydrasim.load_circuit(args.circuit), oc)]
+              "logs: " + ", ".join(args.logs)] + [f"  {line}" for line in OC.apply(circuit, oc)]
     new = calibrated_text(text, changes, header)
     try:                                   # the file to be written must load from there
         hydrasim.loads_circuit(new, args.output)

@@ -182,6 +182,19 @@ def channel_map(circuit: Circuit) -> tuple[dict[str, Drive], list[Channel], str]
     return drive, compare, ref
 
 
+def set_reading(circuit: Circuit, column: str, key: str, value: float) -> float:
+    """Set a compared channel's reading (``key``: lag [s], gain, offset) in
+    ``circuit.channels`` (in memory, the channel spec turned into a mapping if
+    it was a trace name); returns the value it had (SI)."""
+    old = getattr(next(c for c in channel_map(circuit)[1] if c.column == column), key)
+    compare = circuit.channels["compare"]
+    spec = compare[column]
+    spec = dict(spec) if isinstance(spec, dict) else {"trace": spec}
+    spec[key] = value
+    compare[column] = spec
+    return old
+
+
 def apply_drive(circuit: Circuit, log: Log, drive: dict[str, Drive]) -> None:
     """Replace each driven source by a table of its log column (time from 0,
     played ``delay`` late and scaled by ``gain``)."""

@@ -34,7 +34,8 @@ The ring-down itself (lag-corrected pressures) gives the mechanical loss:
 ``x'' = -w^2 (x - x_mean) - (c_v/m) v + b`` (or ``- (F/m) tanh(v / v_eps)``
 instead of the viscous term, for each width v_eps of :data:`SMOOTHING`)
 fitted on the samples that move, with ``m = k_piston / w^2`` from the oil
-spring at the piston ``k_piston = n (A_cap |k_cap| + A_rod k_rod)``: the
+spring at the pistons ``k_piston = -d F_h / dx`` (the hydraulic force ``F_h =
+n (p_cap A_cap - p_rod A_rod)`` against position over the window): the
 friction at each cylinder that would lose what the ringing loses, in each
 law, and its damping ratio; :meth:`OilColumn.friction_law` picks the law
 whose force agrees best across the windows (other amplitudes).
@@ -42,8 +43,8 @@ whose force agrees best across the windows (other amplitudes).
 :func:`measure` returns an :class:`OilColumn`; :meth:`OilColumn.changes`
 lists what it would change in the circuit (``fluid.bulk_modulus``, the
 ``volume`` components on each port scaled to the measured port volume, the
-cylinders' ``viscous_friction`` from their ring-downs, each analysed pressure
-channel's ``lag``) as ``(key, value, unit)`` for
+cylinders' friction from their ring-downs, each analysed pressure channel's
+``lag``) as ``(key, value, unit)`` for
 :func:`hydrasim.calibration.yaml_edit.calibrated_text`, and
 :func:`apply` sets them in a circuit.
 """
@@ -56,11 +57,9 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from hydrasim.circuit import Circuit
-from hydrasim.compare import channel_map
+from hydrasim.compare import channel_map, set_reading
 from hydrasim.fielddata import Log
 
-#: component types whose volume the oil of a shut port includes (whole: up to the valve)
-_LINE_TYPES = ("volume", "hose")
 SG_POINTS = 9          # Savitzky-Golay window [samples] of the velocity and acceleration
 #: tanh widths [m/s] of the ring-down's saturating friction law (inf: viscous)
 SMOOTHING = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, math.inf)
@@ -134,15 +133,26 @@ class RingDown:
     frequency: float         # [Hz]
     stiffness: float         # [N/m] oil spring at the pistons, all cylinders
     mass: float              # [kg] effective mass at the pistons
-    viscous: float           # [N s/m] per cylinder: the loss as a viscous friction alone
-    coulomb: float           # [N] per cylinder: the loss as a Coulomb friction alone
     damping_ratio: float     # of the viscous fit
-    r: float                 # correlation of the viscous fit with the acceleration
-    r_coulomb: float = math.nan   # of the Coulomb fit
     # the loss as a saturating friction F tanh(v / v_eps), per v_eps of
-    # SMOOTHING: (v_eps [m/s], F per cylinder [N], r); v_eps = inf is the viscous
-    # law (F then in N s/m)
+    # SMOOTHING: (v_eps [m/s], F per cylinder [N], r of the fit); v_eps = inf is
+    # the viscous law (F then in N s/m)
     profile: list = field(default_factory=list)
+
+    @property
+    def viscous(self) -> float:
+        """[N s/m] per cylinder: the loss as a viscous friction alone."""
+        return self.profile[-1][1]
+
+    @property
+    def coulomb(self) -> float:
+        """[N] per cylinder: the loss as a Coulomb friction (1 mm/s) alone."""
+        return self.profile[0][1]
+
+    @property
+    def best_width(self) -> float:
+        """The v_eps [m/s] whose fit follows the decay best (inf: viscous)."""
+        return max(self.profile, key=lambda p: p[2])[0]
 
 
 @dataclass
@@ -297,12 +307,13 @@ class OilColumn:
                      + ("(none told: the ringing is lost in the mechanics)" if lossless else
                         "(the oil loses the ringing's energy: hose walls, a restriction)"))
         for rd in self.ring_downs:
-            better = "viscous" if rd.r >= rd.r_coulomb else "Coulomb"
+            w = rd.best_width
+            best = "viscous" if math.isinf(w) else f"F tanh(v / {1e3 * w:g} mm/s)"
             lines.append(f"  ring-down {rd.log} {rd.actuator} {rd.t0:.2f}-{rd.t1:.2f} s: "
                          f"{rd.frequency:.2f} Hz, damping ratio {rd.damping_ratio:.3f}: viscous "
-                         f"{rd.viscous / 1e3:.1f} kN s/m (r {rd.r:.4f}) or Coulomb "
-                         f"{rd.coulomb / 1e3:.2f} kN (r {rd.r_coulomb:.4f}) per cylinder, "
-                         f"{better} follows better (effective mass {rd.mass / 1e3:.0f} t)")
+                         f"{rd.viscous / 1e3:.1f} kN s/m or Coulomb {rd.coulomb / 1e3:.2f} kN "
+                         f"per cylinder, {best} follows it best (effective mass "
+                         f"{rd.mass / 1e3:.0f} t)")
         for a in self.actuators:
             law = self.friction_law(a.name)
             if law is not None:
@@ -505,7 +516,7 @@ def _ring_down(log, a, r, t, x, v, acc, p, got, dt, v_eps: float = 1e-3):
     mv = r[np.abs(v[r]) > 2 * v_eps]
     if len(mv) < 20 or not k > 0:
         return None
-    profile = []
+    profile, w2, c_m = [], math.nan, math.nan
     for width in SMOOTHING:
         loss = -v[mv] if math.isinf(width) else -np.tanh(v[mv] / width)
         X = np.column_stack([-(x[mv] - np.mean(x[r])), loss, np.ones(len(mv))])
@@ -513,18 +524,13 @@ def _ring_down(log, a, r, t, x, v, acc, p, got, dt, v_eps: float = 1e-3):
         rr = float(np.corrcoef(X @ co, acc[mv])[0, 1])
         profile.append((width, float(co[1]) * (k / float(co[0])) / a.n if co[0] > 0 else math.nan,
                         rr))
-    visc = profile[-1]
-    X = np.column_stack([-(x[mv] - np.mean(x[r])), -v[mv], np.ones(len(mv))])
-    co = np.linalg.lstsq(X, acc[mv], rcond=None)[0]
-    w2 = float(co[0])
-    best_r = max(p_[2] for p_ in profile)
-    if not w2 > 0 or best_r < 0.99 or math.sqrt(w2) / (2 * math.pi) > 0.1 / dt:
+        if math.isinf(width):             # the viscous fit: the frequency and damping
+            w2, c_m = float(co[0]), float(co[1])
+    if not w2 > 0 or max(p_[2] for p_ in profile) < 0.99 or \
+            math.sqrt(w2) / (2 * math.pi) > 0.1 / dt:
         return None
-    m = k / w2
-    coul = profile[0]
     return RingDown(log, a.name, float(t[r[0]]), float(t[r[-1]]), math.sqrt(w2) / (2 * math.pi),
-                    k, m, visc[1], coul[1], float(co[1]) / (2 * math.sqrt(w2)), visc[2],
-                    coul[2], profile)
+                    k, k / w2, c_m / (2 * math.sqrt(w2)), profile)
 
 
 def _fit(oc: OilColumn) -> None:
@@ -603,13 +609,7 @@ def apply(circuit: Circuit, oc: OilColumn) -> list[str]:
             old = getattr(circuit.fluid, name)
             setattr(circuit.fluid, name, value)
         elif owner.startswith("channel:"):
-            col = owner[8:]
-            comp = circuit.channels["compare"]
-            spec = comp[col]
-            spec = dict(spec) if isinstance(spec, dict) else {"trace": spec}
-            old = spec.get("lag", 0.0)
-            spec["lag"] = value
-            comp[col] = spec
+            old = set_reading(circuit, owner[8:], name, value)
         else:
             c = circuit.component(owner)
             old = c.values[name]

@@ -2,6 +2,7 @@
 of each channel's residual before and after."""
 from __future__ import annotations
 
+import math
 import os
 import textwrap
 
@@ -15,15 +16,15 @@ def oil_column_text(d: Diagnosis) -> list[str]:
     if d.oil_column is None:
         return []
     out = [d.oil_column.text()]
+    if not d.oil_column_costs:
+        return out + [""]
+    fit0, fit1, hold0, hold1 = d.oil_column_costs
+    hold = "" if math.isnan(hold0) else f", holdout cost {hold0:.4g} -> {hold1:.4g}"
     if d.oil_column_applied:
-        fit0, fit1, hold0, hold1 = d.oil_column_costs
         out.append("  set in the circuit before the loop: " + "; ".join(d.oil_column_applied))
-        out.append(f"  fit cost {fit0:.4g} -> {fit1:.4g}"
-                   + (f", holdout cost {hold0:.4g} -> {hold1:.4g}" if hold0 == hold0 else ""))
-    elif d.oil_column_costs:
-        fit0, fit1, hold0, hold1 = d.oil_column_costs
-        out.append(f"  not set: it raises the cost (fit {fit0:.4g} -> {fit1:.4g}"
-                   + (f", holdout {hold0:.4g} -> {hold1:.4g})" if hold0 == hold0 else ")"))
+        out.append(f"  fit cost {fit0:.4g} -> {fit1:.4g}{hold}")
+    else:
+        out.append(f"  not set: it raises the cost (fit cost {fit0:.4g} -> {fit1:.4g}{hold})")
     return out + [""]
 
 

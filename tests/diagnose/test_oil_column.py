@@ -134,6 +134,10 @@ def test_diagnose_measures_the_oil_column_first(tmp_path):
     nr = lambda rows: float(np.mean([m.nrmse for m in rows if "p_" in m.channel]))  # noqa: E731
     assert nr(d.after_holdout) < 0.6 * nr(d.before_holdout)
     assert not math.isnan(d.oil_column.bulk_modulus)
+    from hydrasim.diagnose import report
+    said = report.text(d)
+    assert "set in the circuit before the loop: fluid.bulk_modulus" in said
+    assert f"holdout cost {hold0:.4g} -> {hold1:.4g}" in said
 
 
 def test_oil_column_on_the_command_line(tmp_path):
