@@ -174,3 +174,14 @@ def test_oil_column_on_the_command_line(tmp_path):
                         "-o", str(away)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 1 and "nothing written" in p.stderr and "relative" in p.stderr
     assert "Traceback" not in p.stderr and not away.exists()
+
+
+def test_apply_reads_a_declared_lag_given_with_its_unit(tmp_path):
+    """A channel that declares its lag with a unit ("2 ms"): apply reports the
+    old value in SI and replaces it with the measured one."""
+    circuit = hydrasim.load_circuit(LIFT)
+    circuit.channels["compare"]["cyl.p_cap"] = {"trace": "cyl.p_cap", "lag": "2 ms"}
+    oc = OC.measure(circuit, [held_log(tmp_path / "a.csv")])
+    done = OC.apply(circuit, oc)
+    assert f"channel:cyl.p_cap.lag: 0.002 -> {oc.lag:.6g}" in done
+    assert circuit.channels["compare"]["cyl.p_cap"]["lag"] == oc.lag
