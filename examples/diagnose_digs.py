@@ -17,6 +17,15 @@ the 1 m dig held out of everything:
 boom_bucket_combined as well (digs and free-air logs in one run; each log
 replays in the terrain its meta records).
 
+``--soil-types``: the digs' metas name their soil (dig_surface and dig_1m:
+sandy loam; dig_2m: loamy sand, loose, dry). The soil is then fitted by
+type (``hydrasim.soil.soil_types.fit_fee_soils``: a strength per soil type,
+the rake offset and the fill law shared) on the other two digs, and the
+held-out dig gets its own type's strength; when no fit dig is of its type
+it gets the other soil's, and the report says so. ``diagnose`` then runs on
+the fit digs of the held-out dig's soil only (one circuit holds one soil);
+with none, the held-out dig is only replayed.
+
 ``--hydraulics FILE``: start from the hydraulics a diagnosis of the free-air
 logs found: every value that FILE (the ``.diagnosed.yaml`` that ``hydrasim
 diagnose circuits/excavator_20t.yaml ...`` wrote) changed from
@@ -24,7 +33,7 @@ diagnose circuits/excavator_20t.yaml ...`` wrote) changed from
 machine, the same component names), before the soil fit and the loop.
 
     python examples/diagnose_digs.py [--hold DIG] [--plot docs] [--free-air]
-        [--hydraulics excavator_20t.diagnosed.yaml]
+        [--hydraulics excavator_20t.diagnosed.yaml] [--soil-types]
 """
 from __future__ import annotations
 
@@ -43,6 +52,7 @@ from hydrasim.diagnose import diagnose  # noqa: E402
 from hydrasim.diagnose import report  # noqa: E402
 from hydrasim.fielddata import read_log  # noqa: E402
 from hydrasim.soil import estimate as E  # noqa: E402
+from hydrasim.soil import soil_types as ST  # noqa: E402
 from hydrasim.soil.dig import DigGeometry, Machine, from_log  # noqa: E402
 
 DIGS = ["dig_surface", "dig_1m", "dig_2m"]
@@ -61,6 +71,24 @@ def soil_from_statics(circuit, logs) -> E.FEEFit:
     soil.values["surcharge"] = 0.0
     soil.values["rake_offset"] = fit.rake_offset
     return fit
+
+
+def soil_by_type(circuit, fit_digs, held) -> tuple[ST.SoilsFit, str]:
+    """The fill law fitted per soil type on ``fit_digs``' statics; the strength
+    of the held-out log's soil type (or, when no fit dig is of that type, of
+    the first fitted type) written into ``circuit`` with the shared law.
+    Returns the fit and a line saying which soil the held-out dig got."""
+    machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
+    fit = ST.fit_fee_soils(ST.geometries_by_soil(machine, fit_digs))
+    want = ST.soil_type(held)
+    if want in fit.soils:
+        got, line = want, f"the held-out dig's soil ({want}) fitted on the digs of that soil"
+    else:
+        got = next(iter(fit.soils))
+        line = (f"no fit dig is of the held-out dig's soil ({want}): it gets the {got}'s "
+                "strength (a prediction across soils)")
+    circuit.component("soil").values.update(fit.component_values(got))
+    return fit, line
 
 
 def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
@@ -112,6 +140,9 @@ def main(argv=None):
                     "boom_bucket_combined)")
     ap.add_argument("--hydraulics", help="a diagnosed free-air circuit whose changes from "
                     "circuits/excavator_20t.yaml are carried into the soil circuit first")
+    ap.add_argument("--soil-types", action="store_true",
+                    help="fit the soil per soil type (the logs' metas) with the fill law; "
+                    "the loop then runs on the fit digs of the held-out dig's soil")
     args = ap.parse_args(argv)
     circuit = hydrasim.load_circuit(args.circuit)
     if args.hydraulics:
@@ -126,6 +157,8 @@ def main(argv=None):
     hold = [read_log(logs / f"{n}.csv") for n in HOLD +
             (["boom_bucket_combined"] if args.free_air else [])]
     t0 = time.perf_counter()
+    if args.soil_types:
+        return by_soil_type(circuit, digs, fit_logs, hold, FIT, args)
     soil = soil_from_statics(circuit, digs)
     v = soil.values
     print(f"soil on the statics of {' and '.join(FIT)}: critical depth "
@@ -136,16 +169,51 @@ def main(argv=None):
     d = diagnose(circuit, fit_logs, hold)
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
-    print("\nheld-out dig against the goal (R >= 0.97, NRMSE <= 5 %):")
-    for a, b in zip(d.before_holdout, d.after_holdout):
-        if a.channel in GOAL:
-            ok = "meets" if b.r >= 0.97 and b.nrmse <= 0.05 else "short of"
-            print(f"  {a.phase} {a.channel:18s} R {a.r:.3f} -> {b.r:.3f}, NRMSE "
-                  f"{100 * a.nrmse:.1f} -> {100 * b.nrmse:.1f} % ({ok} it)")
+    goal_lines(d.before_holdout, d.after_holdout)
     if args.plot:
         for p in report.plots(d, circuit, hold[:1], args.plot, 1e-7):
             print(f"wrote {p}")
     return d
+
+
+def goal_lines(before, after):
+    print("\nheld-out dig against the goal (R >= 0.97, NRMSE <= 5 %):")
+    for a, b in zip(before, after):
+        if a.channel in GOAL:
+            ok = "meets" if b.r >= 0.97 and b.nrmse <= 0.05 else "short of"
+            print(f"  {a.phase} {a.channel:18s} R {a.r:.3f} -> {b.r:.3f}, NRMSE "
+                  f"{100 * a.nrmse:.1f} -> {100 * b.nrmse:.1f} % ({ok} it)")
+
+
+def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
+    """``--soil-types``: the soil by type (:func:`soil_by_type`), then the loop on
+    the fit digs of the held-out dig's soil, or the held-out dig replayed."""
+    from hydrasim.compare import compare
+    t0 = time.perf_counter()
+    fit, line = soil_by_type(circuit, digs, hold[0])
+    print(f"soil by type on the statics of {' and '.join(fit_names)} ({fit.seconds:.1f} s): "
+          f"rake offset {math.degrees(fit.rake_offset):.1f} deg, fill relief "
+          f"{fit.fill_relief:.3f} +- {fit.fill_relief_std:.3f}, fill exponent "
+          f"{fit.fill_exponent:g}; force RMS {fit.rms / 1e3:.1f} kN")
+    for name, sf in fit.soils.items():
+        v = sf.values
+        print(f"  {name}: phi {math.degrees(v[0]):.1f} deg, delta {math.degrees(v[1]):.1f} deg, "
+              f"c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3 (held); {sf.n} samples, "
+              f"force RMS {sf.rms / 1e3:.1f} kN")
+    print(line + "\n")
+    same = [lg for lg in digs if ST.soil_type(lg) == ST.soil_type(hold[0])]
+    extra = fit_logs[len(digs):]
+    if same:
+        d = diagnose(circuit, same + extra, hold)
+        print(report.text(d))
+        print(f"\n{time.perf_counter() - t0:.0f} s")
+        goal_lines(d.before_holdout, d.after_holdout)
+        return d
+    print("no fit dig of the held-out dig's soil: no loop, the held-out dig replayed")
+    rows = [m for m in compare(circuit, hold[0]).metrics if m.phase == "all"]
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+    goal_lines(rows, rows)
+    return rows
 
 
 if __name__ == "__main__":

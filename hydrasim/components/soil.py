@@ -131,6 +131,9 @@ def soil_kernel(t, y, yp, res, w, P, I):
             if d_in > 1e-6 and across > 1e-12:
                 f += (k_inc - 1.0) * across * fee_resistance(d_in, wdt, rho, phi, delta, c,
                                                              gam, 0.0, 0.0, ca)
+        k_fill = P[18 + 2 * n]
+        if k_fill != 0.0:                 # a bucket coming full cuts less
+            f *= 1.0 - k_fill * (v_held / cap) ** P[19 + 2 * n]
     ex, ez = force_direction(vx, vz, delta, v_eps)
     w[I[5]] = f * ex
     w[I[6]] = f * ez
@@ -173,6 +176,7 @@ class FEESoil(Component):
                      (opposes the tip's motion, turned by delta towards the ground)
         dV_s/dt = w d |v| (1 - V_s / capacity)
         payload = gamma min(V_s, capacity)             (soil carried in the bucket)
+        F <- (1 - k (min(V_s, capacity) / capacity)^n) F   (the fill law, below)
 
     Critical depth ``d_c`` (``critical_depth``, default 0: none): a blade
     cutting deeper than about d_c no longer lifts a wedge of soil to the
@@ -192,6 +196,18 @@ class FEESoil(Component):
     blade, and 0 leaves it out (the carried weight, ``payload``, stays)::
 
         V_s -> k_q V_s  in the N_q term
+
+    Fill law (``fill_relief`` k, default 0: none; ``fill_exponent`` n, 8):
+    the cutting force falls as the bucket comes full::
+
+        F <- (1 - k (V_held / capacity)^n) F          (V_held = min(V_s, capacity))
+
+    Fitted per soil type on the field digs' statics (hydrasim.soil.soil_types,
+    docs/soil.md "Soil types and the fill law"): k 0.46, n 16, the force
+    halving over the last fifth of the fill, where the critical depth had
+    stood in for it. What in the soil does it is not established (a full
+    bucket that takes no more soil, which then spills past the lip rather than
+    fails in a wedge, is one reading).
 
     A hard inclusion (a boulder, a frozen or compacted patch, a hard layer)
     is the box ``inclusion_x`` = [x0, x1] by ``inclusion_z`` = [z0, z1]
@@ -237,7 +253,11 @@ class FEESoil(Component):
               Param("surcharge", "1", 1.0, "share of the swept soil that loads the wedge",
                     "nonnegative"),
               Param("rake_offset", "rad", 0.0, "added to the tooth's inclination to give "
-                    "the rake the soil sees (then limited to 15..90 deg)"))
+                    "the rake the soil sees (then limited to 15..90 deg)"),
+              Param("fill_relief", "1", 0.0, "share of the cutting force lost when the bucket "
+                    "is full (0: none)", "nonnegative"),
+              Param("fill_exponent", "1", 8.0, "how late in the fill the force falls",
+                    "positive"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
@@ -258,4 +278,5 @@ class FEESoil(Component):
                 self["capacity"], self["tooth_angle"], self["speed_smoothing"],
                 self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
             [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"],
-             self["critical_depth"], self["surcharge"], self["rake_offset"]]
+             self["critical_depth"], self["surcharge"], self["rake_offset"],
+             self["fill_relief"], self["fill_exponent"]]

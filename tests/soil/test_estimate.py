@@ -16,6 +16,7 @@ from hydrasim.mechanics import statics as S
 from hydrasim.soil import estimate as E
 from hydrasim.soil.dig import DigGeometry, Machine, from_log, swept_volume
 from tests.conftest import ROOT
+from tests.soil.synthetic import noisy
 
 TRUE = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
 
@@ -38,14 +39,7 @@ def _synthetic(g, seed, **law):
     """The dig's geometry with the model's wrench at TRUE (and the law's
     critical depth and surcharge) plus noise of 5 % of the force magnitude on
     each component (and 5 % on the moment)."""
-    W = E.model_wrench(g, TRUE, None, **law)
-    rng = np.random.default_rng(seed)
-    F = np.hypot(W[:, 0], W[:, 1])
-    s = copy.copy(g)
-    s.fx = W[:, 0] + 0.05 * F * rng.standard_normal(len(F))
-    s.fz = W[:, 1] + 0.05 * F * rng.standard_normal(len(F))
-    s.moment = W[:, 2] * (1 + 0.05 * rng.standard_normal(len(F)))
-    return s
+    return noisy(g, E.model_wrench(g, TRUE, None, **law), seed)
 
 
 def _window(g, n=300):

@@ -1,0 +1,279 @@
+"""Soils by type, and the fill law: one excavator, several soils.
+
+A log's meta names the soil it was dug in (``soil: sandy loam, moist,
+undisturbed``). Digs in the same soil share its strength; digs in another
+soil do not, and pooling them in one fit mixes two materials. This module
+groups digs by the soil they name and fits, together:
+
+- per soil type ``s``: ``Psi_s = (phi, delta, c)`` (the unit mass ``gamma``
+  held: the payload pins it, docs/soil.md);
+- shared by every soil (properties of the bucket and of the law, not of the
+  material): the rake offset (``fee_soil.rake_offset``), and the **fill law**
+  (``fee_soil.fill_relief`` k, ``fill_exponent`` n): the cutting force falls
+  as the bucket comes full::
+
+      F = (1 - k (V_held / capacity)^n) F_FEE(d, rho, V_s, alpha; Psi_s)
+
+  with ``V_held = min(V_s, capacity)``, the carried soil. The model wrench
+  is that force along the component's direction plus the carried soil's
+  weight (``gamma V_held payload_wrench``, as :mod:`hydrasim.soil.estimate`).
+
+Why: with the three field digs fitted per soil the law of the 1 m dig is the
+plain FEE depth law (no critical depth) with the force halving over the last
+fifth of the fill (k 0.47, n 8-16); pooled over two soils the fill law is
+not seen at all (k fits to 0) and the critical depth stands in for it
+(docs/soil.md, "Soil types and the fill law").
+
+Fit: least squares with the exact Jacobian (the FEE's partials from
+:func:`hydrasim.soil.estimate.fee_wrench_jacobian` scaled by the fill
+factor; ``dW/dk = -(V/cap)^n W_cut``), from several starts; the rake
+offset and the exponent by their profile (a grid, the points in a process
+per core), the offset then refined by +-2.5 deg. Intervals from
+``s^2 (J^T J)^-1`` (the samples' residuals are autocorrelated: the real
+intervals are wider, as for the other estimators).
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import qmc
+
+from hydrasim.soil import estimate as E
+from hydrasim.soil.dig import DigGeometry
+
+#: fill exponents the profile tries
+FILL_EXPONENTS = (4.0, 8.0, 16.0)
+#: rake offsets [deg] the profile tries first
+RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0)
+FILL_MAX = 0.95                       # the fill relief's upper bound
+
+
+def soil_type(log) -> str | None:
+    """The soil a log's meta names, by type: the text before the first comma,
+    lower case (``"sandy loam, moist, undisturbed"`` -> ``"sandy loam"``);
+    None when the meta names none."""
+    name = (getattr(log, "meta", None) or {}).get("soil")
+    if not isinstance(name, str) or not name.strip():
+        return None
+    return name.split(",")[0].strip().lower()
+
+
+def group_by_soil(logs) -> dict:
+    """Logs by :func:`soil_type` (in the order given; a log that names no
+    soil goes under ``None``)."""
+    out: dict = {}
+    for lg in logs:
+        out.setdefault(soil_type(lg), []).append(lg)
+    return out
+
+
+def fill_factor(held, capacity, relief, exponent):
+    """``1 - k (V_held / capacity)^n``, the share of the cutting force a bucket
+    holding ``held`` [m^3] still meets (the ``fee_soil`` component's law)."""
+    u = np.clip(np.asarray(held, float) / capacity, 0.0, 1.0)
+    return 1.0 - relief * u ** exponent
+
+
+@dataclass
+class SoilFit:
+    """One soil type's fitted strength: (phi, delta, c, gamma) in SI and
+    standard errors (gamma held: error 0)."""
+    values: np.ndarray
+    std: np.ndarray
+    rms: float                      # residual RMS of its force components [N]
+    n: int                          # samples
+
+    def params(self) -> dict:
+        return dict(zip(E.NAMES, self.values))
+
+
+@dataclass
+class SoilsFit:
+    """Per-soil strengths and the shared law (see the module docstring)."""
+    soils: dict                     # soil type -> SoilFit
+    rake_offset: float              # [rad]
+    fill_relief: float              # k [1]
+    fill_relief_std: float
+    fill_exponent: float            # n [1]
+    critical_depth: float = 0.0     # [m], held (0: none)
+    rms: float = 0.0                # all soils [N]
+    seconds: float = 0.0
+    profile: dict = field(default_factory=dict)   # (offset deg, n) -> rms [N]
+
+    def component_values(self, soil: str) -> dict:
+        """The ``fee_soil`` parameters of soil type ``soil`` (SI)."""
+        v = self.soils[soil].values
+        return {"phi": float(v[0]), "delta": float(v[1]), "cohesion": float(v[2]),
+                "density": float(v[3]), "critical_depth": self.critical_depth,
+                "surcharge": 0.0, "rake_offset": self.rake_offset,
+                "fill_relief": self.fill_relief, "fill_exponent": self.fill_exponent}
+
+    def predict_wrench(self, soil: str, geom, mask=None) -> np.ndarray:
+        """Tip wrench (fx, fz [N], moment [N m]) the payload-free statics would
+        read on ``geom`` in soil type ``soil``."""
+        return model_wrench(geom, self.soils[soil].values, mask, self.rake_offset,
+                            self.fill_relief, self.fill_exponent, self.critical_depth)
+
+
+def _prepared(geom, mask, offset, critical_depth):
+    g = geom.with_rake_offset(offset)
+    m = np.asarray(mask, bool) & np.isfinite(g.fx) & np.isfinite(g.fz) & np.isfinite(g.moment)
+    d, rho, vs, vq, al, vx, vz, pw = E._geometry(g, m, critical_depth, 0.0)
+    meas = np.column_stack([g.fx[m], g.fz[m], g.moment[m]])
+    return (d, rho, vs, vq, al, vx, vz, pw), meas, g.width, g.capacity
+
+
+def _cut_and_pay(geo, width, phi, delta, c, gamma):
+    """The cutting wrench (without the carried soil) and its partials with
+    respect to (phi, delta, c), and the carried soil's wrench."""
+    d, rho, vs, vq, al, vx, vz, pw = geo
+    W, J = E.fee_wrench_jacobian(d, width, rho, vs, vq, al, vx, vz, np.zeros_like(pw),
+                                 phi, delta, c, gamma)
+    return W, J[:, :, :3], gamma * vs[:, None] * pw
+
+
+def model_wrench(geom, psi, mask=None, rake_offset=0.0, fill_relief=0.0, fill_exponent=8.0,
+                 critical_depth=0.0) -> np.ndarray:
+    """(n, 3) wrench of the fill law for soil ``psi`` = (phi, delta, c, gamma)
+    on the samples ``mask`` of ``geom`` (its rake from the inclination plus
+    ``rake_offset``)."""
+    m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
+    g = geom.with_rake_offset(rake_offset)
+    geo = E._geometry(g, m, critical_depth, 0.0)
+    Wc, _, Wp = _cut_and_pay(geo, g.width, *map(float, psi))
+    return fill_factor(geo[2], g.capacity, fill_relief, fill_exponent)[:, None] * Wc + Wp
+
+
+def _fit_at(job):
+    """Per-soil Psi and the shared fill relief at one (offset, exponent)."""
+    geoms, masks, offset, exponent, gamma, critical_depth, starts, seed = job
+    prep = [_prepared(g, m, offset, critical_depth) for g, m in zip(geoms, masks)]
+    ns = len(prep)
+    weights = np.array([1.0, 1.0, 1.0 / E.MOMENT_ARM])
+    scale = max(float(np.median(np.concatenate(
+        [np.hypot(p[1][:, 0], p[1][:, 1]) for p in prep]))), 1.0)
+    powers = [np.clip(p[0][2] / p[3], 0.0, 1.0) ** exponent for p in prep]   # (V/cap)^n
+    sc = E._SCALE[:3]
+
+    def unpack(x):
+        return x[:-1].reshape(ns, 3) * sc, x[-1]
+
+    def res_jac(x):
+        psi, k = unpack(x)
+        rs, rows = [], []
+        for i, ((geo, meas, w, _), u) in enumerate(zip(prep, powers)):
+            Wc, Jc, Wp = _cut_and_pay(geo, w, *psi[i], gamma)
+            f = (1.0 - k * u)[:, None]
+            rs.append(((f * Wc + Wp - meas) * weights).ravel() / scale)
+            J = np.zeros((len(u), 3, 3 * ns + 1))
+            J[:, :, 3 * i:3 * i + 3] = f[:, :, None] * Jc * sc
+            J[:, :, -1] = -u[:, None] * Wc
+            rows.append((J * weights[None, :, None]).reshape(-1, 3 * ns + 1) / scale)
+        return np.concatenate(rs), np.vstack(rows)
+
+    cache = {}
+
+    def res(x):
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = res_jac(x)
+        return cache[key][0]
+
+    def jac(x):
+        res(x)
+        return cache[x.tobytes()][1]
+
+    lo1, hi1 = E.BOUNDS[0][:3] / sc, E.BOUNDS[1][:3] / sc
+    lo = np.concatenate([np.tile(lo1, ns), [0.0]])
+    hi = np.concatenate([np.tile(hi1, ns), [FILL_MAX]])
+    pts = qmc.scale(qmc.LatinHypercube(d=len(lo), seed=seed).random(starts), lo, hi)
+    cost = [float(np.sum(res(p) ** 2)) for p in pts]
+    best = None
+    for x0 in pts[np.argsort(cost)[:2]]:
+        sol = least_squares(res, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
+                            xtol=1e-10, ftol=1e-10)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    r = best.fun * scale
+    J = jac(best.x) * scale
+    J[:, :-1] /= np.tile(sc, ns)
+    s2 = float(r @ r) / max(r.size - len(lo), 1)
+    try:
+        std = np.sqrt(np.maximum(np.diag(s2 * np.linalg.inv(J.T @ J)), 0.0))
+    except np.linalg.LinAlgError:
+        std = np.full(len(lo), np.inf)
+    psi, k = unpack(best.x)
+    per = []
+    start = 0
+    for i, (_, meas, _, _) in enumerate(prep):
+        n = len(meas)
+        rf = r[start:start + 3 * n].reshape(n, 3)[:, :2]
+        start += 3 * n
+        per.append(SoilFit(np.array([*psi[i], gamma]),
+                           np.array([*std[3 * i:3 * i + 3], 0.0]),
+                           float(np.sqrt(np.mean(rf ** 2))), n))
+    allf = r.reshape(-1, 3)[:, :2]
+    return offset, exponent, per, float(k), float(std[-1]), float(np.sqrt(np.mean(allf ** 2)))
+
+
+def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
+                  grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
+                  critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
+                  workers: int | None = None) -> SoilsFit:
+    """Fit the fill law to digs grouped by soil type (see the module
+    docstring). ``geoms``: soil type -> DigGeometry (digs of one type
+    concatenated, :meth:`DigGeometry.concat`; each needs its
+    ``inclination``); ``masks``: the samples used per type (default
+    :func:`hydrasim.soil.estimate.default_mask`); ``gamma`` [kg/m^3] held;
+    ``grid`` rake offsets [deg] and ``exponents`` by their profile;
+    ``critical_depth`` [m] held (0: none). The profile's points run in
+    ``workers`` processes (default every core; 1: here; the answer is the
+    same)."""
+    t0 = time.perf_counter()
+    names = list(geoms)
+    if not names:
+        raise ValueError("no digs to fit the soil on")
+    for s in names:
+        if geoms[s].inclination is None:
+            raise ValueError(f"the dig geometry of soil {s!r} has no tooth inclination "
+                             "(make it with hydrasim.soil.dig.from_log)")
+    masks = masks or {}
+    ms = [masks.get(s, E.default_mask(geoms[s])) for s in names]
+    gs = [geoms[s] for s in names]
+    workers = workers or os.cpu_count() or 1
+    results = {}
+
+    def run(points, pool):
+        jobs = [(gs, ms, math.radians(o), float(n), gamma, critical_depth, starts, seed)
+                for o, n in points if (float(o), float(n)) not in results]
+        done = pool.map(_fit_at, jobs) if pool else map(_fit_at, jobs)
+        for out in done:
+            results[(round(math.degrees(out[0]), 6), out[1])] = out
+
+    pool = ProcessPoolExecutor(min(workers, len(grid) * len(exponents))) if workers > 1 else None
+    try:
+        run([(o, n) for o in grid for n in exponents], pool)
+        (o_best, n_best) = min(results, key=lambda key: results[key][-1])
+        run([(o_best - refine, n_best), (o_best + refine, n_best)], pool)
+    finally:
+        if pool:
+            pool.shutdown()
+    key = min(results, key=lambda k: results[k][-1])
+    offset, n, per, k, k_std, rms = results[key]
+    return SoilsFit(dict(zip(names, per)), offset, k, k_std, n, critical_depth, rms,
+                    time.perf_counter() - t0, {kk: v[-1] for kk, v in results.items()})
+
+
+def geometries_by_soil(machine, logs) -> dict:
+    """The dig geometries of ``logs`` (:func:`hydrasim.soil.dig.from_log`),
+    concatenated per :func:`soil_type` (a log naming no soil: ``None``)."""
+    from hydrasim.soil.dig import from_log
+    return {s: DigGeometry.concat([from_log(machine, lg) for lg in group])
+            for s, group in group_by_soil(logs).items()}

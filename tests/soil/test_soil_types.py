@@ -1,0 +1,119 @@
+"""Soils by type and the fill law (hydrasim.soil.soil_types): the metas'
+soil names, recovery of two soils' strengths with the shared rake offset
+and fill law from wrenches the model generated (5 % noise), the law
+against the plain estimator, and the fee_soil component's fill law."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import hydrasim
+from hydrasim import compare
+from hydrasim.components.soil import fee_resistance
+from hydrasim.fielddata import read_log
+from hydrasim.soil import estimate as E
+from hydrasim.soil import soil_types as T
+from hydrasim.soil.dig import Machine, from_log
+from tests.conftest import ROOT
+from tests.soil.synthetic import noisy
+
+DIGS = ROOT / "data" / "excavator-field"
+SOIL_A = np.array([math.radians(35), math.radians(22), 5e3, 1700.0])
+SOIL_B = np.array([math.radians(30), math.radians(18), 2e3, 1700.0])
+OFFSET, RELIEF, EXPONENT = math.radians(12.5), 0.45, 8.0
+
+
+@pytest.fixture(scope="module")
+def machine():
+    m = Machine.from_circuit(hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml"))
+    return dataclasses.replace(m, rake_offset=0.0)
+
+
+@pytest.fixture(scope="module")
+def logs():
+    return {n: read_log(DIGS / f"{n}.csv") for n in ("dig_surface", "dig_1m", "dig_2m")}
+
+
+def _synthetic(g, psi, seed):
+    """The dig's geometry with the fill law's wrench (soil ``psi``, the
+    module's offset, relief and exponent) plus 5 % noise on each component."""
+    return noisy(g, T.model_wrench(g, psi, None, OFFSET, RELIEF, EXPONENT), seed)
+
+
+def test_the_metas_name_two_soils(logs):
+    """The bundled digs: two in sandy loam, the 2 m dig in loose dry loamy sand."""
+    groups = T.group_by_soil(logs.values())
+    assert {k: [lg.name for lg in v] for k, v in groups.items()} == {
+        "sandy loam": ["dig_surface", "dig_1m"], "loamy sand": ["dig_2m"]}
+    assert T.soil_type(type("L", (), {"meta": {}})()) is None
+    assert T.soil_type(type("L", (), {"meta": {"soil": " Clay "}})()) == "clay"
+
+
+def test_fill_factor_and_the_plain_law():
+    np.testing.assert_allclose(T.fill_factor([0.0, 0.5, 1.0, 1.5], 1.0, 0.4, 2.0),
+                               [1.0, 0.9, 0.6, 0.6])
+
+
+def test_without_fill_the_law_is_the_plain_estimators(machine, logs):
+    g = from_log(machine, logs["dig_1m"])
+    np.testing.assert_allclose(T.model_wrench(g, SOIL_A, None, OFFSET, 0.0),
+                               E.model_wrench(g.with_rake_offset(OFFSET), SOIL_A, None, 0.0, 0.0),
+                               rtol=1e-12, atol=1e-9)
+
+
+def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
+    """Soil A along the 1 m dig, soil B along the 2 m dig, one bucket (offset
+    12.5 deg, fill relief 0.45, exponent 8), 5 % noise: the profile lands on
+    the offset and the exponent, the relief within 10 %, each soil's phi,
+    delta and c within 10 %; pooling the two soils as one, or leaving out
+    the fill law, fits those wrenches 1.2 times worse or more."""
+    digs = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 1),
+            "b": _synthetic(from_log(machine, logs["dig_2m"]), SOIL_B, 2)}
+    fit = T.fit_fee_soils(digs, grid=(0.0, 10.0, 20.0), exponents=(4.0, 8.0, 16.0), workers=2)
+    assert fit.rake_offset == pytest.approx(OFFSET, abs=1e-9)
+    assert fit.fill_exponent == EXPONENT
+    assert fit.fill_relief == pytest.approx(RELIEF, rel=0.10)
+    assert abs(fit.fill_relief - RELIEF) < 4 * fit.fill_relief_std + 0.01
+    for name, true in (("a", SOIL_A), ("b", SOIL_B)):
+        err = np.abs(fit.soils[name].values - true)[:3] / true[:3]
+        assert err.max() < 0.10, (name, err)
+        assert fit.soils[name].values[3] == 1700.0
+    # the fitted values as the fee_soil component takes them
+    v = fit.component_values("b")
+    assert v["phi"] == fit.soils["b"].values[0] and v["fill_relief"] == fit.fill_relief
+    assert v["critical_depth"] == 0.0 and v["surcharge"] == 0.0
+    pooled = T.fit_fee_soils({"ab": type(digs["a"]).concat([digs["a"], digs["b"]])},
+                             grid=(0.0, 10.0, 20.0), exponents=(8.0,), workers=2)
+    assert pooled.rms > 1.2 * fit.rms
+    plain = [E.fit_fee(g.with_rake_offset(OFFSET), surcharge=0.0, fixed={"gamma": 1700.0})
+             for g in digs.values()]
+    plain_rms = math.sqrt(sum(p.rms ** 2 * p.n for p in plain) / sum(p.n for p in plain))
+    assert plain_rms > 1.2 * fit.rms
+
+
+def test_the_profile_in_processes_changes_nothing(machine, logs):
+    g = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 3)}
+    kw = dict(grid=(10.0, 20.0), exponents=(8.0,), refine=2.5)
+    one, two = T.fit_fee_soils(g, workers=1, **kw), T.fit_fee_soils(g, workers=2, **kw)
+    assert one.rake_offset == two.rake_offset and one.fill_relief == two.fill_relief
+    np.testing.assert_array_equal(one.soils["a"].values, two.soils["a"].values)
+
+
+def test_fee_soil_applies_the_fill_law():
+    """The component's force on a simulated dig is the FEE at the reported
+    depth and rake times 1 - k (V_held / capacity)^n."""
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    soil = c.component("soil")
+    soil.values.update(fill_relief=0.5, fill_exponent=4.0)
+    r = compare.compare(c, read_log(DIGS / "dig_1m.csv")).result
+    dc, cap = soil["critical_depth"], soil["capacity"]
+    inside = np.flatnonzero(r["soil.depth"] > 0.05)
+    held = np.clip(r["soil.swept_volume"], 0.0, cap)
+    assert held[inside].max() > 0.9 * cap                  # the fill reaches its steep part
+    for k in inside[::40]:
+        d = r["soil.depth"][k]
+        ref = fee_resistance(dc * math.tanh(d / dc), soil["width"], r["soil.rake"][k],
+                             soil["phi"], soil["delta"], soil["cohesion"], soil["density"], 0.0)
+        assert r["soil.force"][k] == pytest.approx(ref * (1 - 0.5 * (held[k] / cap) ** 4),
+                                                   rel=1e-9)
