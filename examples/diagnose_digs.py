@@ -20,11 +20,11 @@ replays in the terrain its meta records).
 ``--soil-types``: the digs' metas name their soil (dig_surface and dig_1m:
 sandy loam; dig_2m: loamy sand, loose, dry). The soil is then fitted by
 type (``hydrasim.soil.soil_types.fit_fee_soils``: a strength per soil type,
-the rake offset and the fill law shared) on the other two digs, and the
+the rake offset and the fill relief shared) on the other two digs, and the
 held-out dig gets its own type's strength; when no fit dig is of its type
-it gets the other soil's, and the report says so. ``diagnose`` then runs on
-the fit digs of the held-out dig's soil only (one circuit holds one soil);
-with none, the held-out dig is only replayed.
+it gets the other soil's, and the report says so. The circuit holds one
+``fee_soil`` per soil type (``hydrasim.soil.soil_types.add_soil``) and each
+log runs in the one its meta names, so ``diagnose`` runs on both fit digs.
 
 ``--hydraulics FILE``: start from the hydraulics a diagnosis of the free-air
 logs found: every value that FILE (the ``.diagnosed.yaml`` that ``hydrasim
@@ -74,21 +74,25 @@ def soil_from_statics(circuit, logs) -> E.FEEFit:
 
 
 def soil_by_type(circuit, fit_digs, held) -> tuple[ST.SoilsFit, str]:
-    """The fill law fitted per soil type on ``fit_digs``' statics; the strength
-    of the held-out log's soil type (or, when no fit dig is of that type, of
-    the first fitted type) written into ``circuit`` with the shared law.
-    Returns the fit and a line saying which soil the held-out dig got."""
+    """The fill relief fitted per soil type on ``fit_digs``' statics, one
+    ``fee_soil`` per type in ``circuit`` (the circuit's ``soil`` for the
+    first, :func:`hydrasim.soil.soil_types.add_soil` for the others; each log
+    then runs in the soil its meta names). When no fit dig is of the held-out
+    log's type, the first type's model serves any soil (a prediction across
+    soils). Returns the fit and a line saying which soil the held-out dig got."""
     machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     fit = ST.fit_fee_soils(ST.geometries_by_soil(machine, fit_digs))
+    types = list(fit.soils)
     want = ST.soil_type(held)
+    soil = circuit.component("soil")
+    soil.values.update(fit.component_values(types[0]))
+    soil.values["soil_name"] = types[0] if want in fit.soils else ""
+    for k, name in enumerate(types[1:], start=2):
+        ST.add_soil(circuit, f"soil_{k}", name, fit.component_values(name))
     if want in fit.soils:
-        got, line = want, f"the held-out dig's soil ({want}) fitted on the digs of that soil"
-    else:
-        got = next(iter(fit.soils))
-        line = (f"no fit dig is of the held-out dig's soil ({want}): it gets the {got}'s "
-                "strength (a prediction across soils)")
-    circuit.component("soil").values.update(fit.component_values(got))
-    return fit, line
+        return fit, f"the held-out dig's soil ({want}) fitted on the digs of that soil"
+    return fit, (f"no fit dig is of the held-out dig's soil ({want}): it gets the "
+                 f"{types[0]}'s strength (a prediction across soils)")
 
 
 def carry_over(circuit, diagnosed: str, datasheet: str) -> list[str]:
@@ -141,8 +145,8 @@ def main(argv=None):
     ap.add_argument("--hydraulics", help="a diagnosed free-air circuit whose changes from "
                     "circuits/excavator_20t.yaml are carried into the soil circuit first")
     ap.add_argument("--soil-types", action="store_true",
-                    help="fit the soil per soil type (the logs' metas) with the fill law; "
-                    "the loop then runs on the fit digs of the held-out dig's soil")
+                    help="fit the soil per soil type (the logs' metas) with the fill relief, "
+                    "one soil model per type, each log in its own")
     args = ap.parse_args(argv)
     circuit = hydrasim.load_circuit(args.circuit)
     if args.hydraulics:
@@ -187,8 +191,7 @@ def goal_lines(before, after):
 
 def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
     """``--soil-types``: the soil by type (:func:`soil_by_type`), then the loop on
-    the fit digs of the held-out dig's soil, or the held-out dig replayed."""
-    from hydrasim.compare import compare
+    the fit digs, each in its own soil."""
     t0 = time.perf_counter()
     fit, line = soil_by_type(circuit, digs, hold[0])
     print(f"soil by type on the statics of {' and '.join(fit_names)} ({fit.seconds:.1f} s): "
@@ -201,19 +204,11 @@ def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
               f"c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3 (held); {sf.n} samples, "
               f"force RMS {sf.rms / 1e3:.1f} kN")
     print(line + "\n")
-    same = [lg for lg in digs if ST.soil_type(lg) == ST.soil_type(hold[0])]
-    extra = fit_logs[len(digs):]
-    if same:
-        d = diagnose(circuit, same + extra, hold)
-        print(report.text(d))
-        print(f"\n{time.perf_counter() - t0:.0f} s")
-        goal_lines(d.before_holdout, d.after_holdout)
-        return d
-    print("no fit dig of the held-out dig's soil: no loop, the held-out dig replayed")
-    rows = [m for m in compare(circuit, hold[0]).metrics if m.phase == "all"]
+    d = diagnose(circuit, fit_logs, hold)
+    print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
-    goal_lines(rows, rows)
-    return rows
+    goal_lines(d.before_holdout, d.after_holdout)
+    return d
 
 
 if __name__ == "__main__":

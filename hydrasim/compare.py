@@ -312,6 +312,39 @@ def apply_terrain(circuit: Circuit, log: Log) -> list[str]:
     return notes
 
 
+def apply_soil(circuit: Circuit, log: Log) -> list[str]:
+    """Make present the soil the log was dug in: every ``fee_soil`` with a
+    ``soil_name`` is present (1) when that name is the soil type the log's meta
+    names (``hydrasim.soil.soil_types.soil_type``: ``soil: sandy loam, moist``
+    is ``sandy loam``) and absent (0) otherwise; a soil model without a name
+    serves any soil. A log that names no soil leaves every model as declared.
+    A log naming a soil that no model of the circuit is for, where every model
+    is named, is an error (the run would dig in no soil). Returns a note per
+    soil model changed."""
+    from hydrasim.soil.soil_types import soil_type
+    soils = {n: c for n, c in circuit.components.items() if c.type_name == "fee_soil"}
+    named = {n: c["soil_name"].split(",")[0].strip().lower() for n, c in soils.items()
+             if c["soil_name"].strip()}
+    want = soil_type(log)
+    if not named or want is None:
+        return []
+    if want not in named.values() and len(named) == len(soils):
+        raise HydrasimError([Diagnostic(
+            f"log {log.name} is dug in {want!r} (its meta's soil), but the circuit's soil "
+            f"models are for {', '.join(repr(v) for v in named.values())}",
+            Location(re.sub(r"\.csv$", "", str(log.path)) + ".meta.yaml"),
+            "add a fee_soil with that soil_name, or one without a "
+            "soil_name for any soil")], title="no soil for this log")
+    notes = []
+    for name, kind in named.items():
+        present = 1.0 if kind == want else 0.0
+        if soils[name]["present"] != present:
+            soils[name].values["present"] = present
+            notes.append(f"{name}: {'present' if present else 'absent'} ({want} in the "
+                         "log's meta)")
+    return notes
+
+
 def metrics(t, sim, meas, channel, unit, phase="all") -> Metrics:
     ok = np.isfinite(sim) & np.isfinite(meas)
     s, m, tt = sim[ok], meas[ok], t[ok]
@@ -359,7 +392,7 @@ def compare(circuit: Circuit, log: Log, progress=None, solver=None,
     drive, channels, ref = channel_map(circuit)
     apply_drive(circuit, log, drive)
     apply_initial(circuit, log, ref)
-    terrain_notes = apply_terrain(circuit, log)
+    terrain_notes = apply_terrain(circuit, log) + apply_soil(circuit, log)
     missing = [c.column for c in channels if c.column not in log]
     if missing:
         raise HydrasimError([Diagnostic(

@@ -18,8 +18,8 @@ import numpy as np
 
 from hydrasim.assembly import assemble
 from hydrasim.circuit import Circuit
-from hydrasim.compare import (Channel, apply_drive, apply_initial, apply_terrain, channel_map,
-                              first_order_lag)
+from hydrasim.compare import (Channel, apply_drive, apply_initial, apply_soil, apply_terrain,
+                              channel_map, first_order_lag)
 from hydrasim.components.sources import Table
 from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
 from hydrasim.fielddata import Log
@@ -142,6 +142,7 @@ class Replay:
         apply_drive(self.circuit, log, drive)
         apply_initial(self.circuit, log, self.ref)
         apply_terrain(self.circuit, log)
+        apply_soil(self.circuit, log)
         if channels:
             known = {c.column: c for c in chans}
             bad = [c for c in channels if c not in known]

@@ -134,10 +134,11 @@ def soil_kernel(t, y, yp, res, w, P, I):
         k_fill = P[18 + 2 * n]
         if k_fill != 0.0:                 # a bucket coming full cuts less
             f *= 1.0 - k_fill * (v_held / cap) ** P[19 + 2 * n]
+        f *= P[20 + 2 * n]                # 0: this soil is not where the run digs
     ex, ez = force_direction(vx, vz, delta, v_eps)
     w[I[5]] = f * ex
     w[I[6]] = f * ez
-    w[I[7]] = gam * v_held
+    w[I[7]] = gam * v_held * P[20 + 2 * n]
     speed = math.sqrt(vx * vx + vz * vz + v_eps * v_eps)
     fill = smooth_clip(1.0 - vs / cap, 0.0, 1.0, 0.02)
     res[s] = yp[s] - wdt * depth * (speed - v_eps) * fill
@@ -176,7 +177,7 @@ class FEESoil(Component):
                      (opposes the tip's motion, turned by delta towards the ground)
         dV_s/dt = w d |v| (1 - V_s / capacity)
         payload = gamma min(V_s, capacity)             (soil carried in the bucket)
-        F <- (1 - k (min(V_s, capacity) / capacity)^n) F   (the fill law, below)
+        F <- (1 - k (min(V_s, capacity) / capacity)^n) F   (the fill relief, below)
 
     Critical depth ``d_c`` (``critical_depth``, default 0: none): a blade
     cutting deeper than about d_c no longer lifts a wedge of soil to the
@@ -197,17 +198,26 @@ class FEESoil(Component):
 
         V_s -> k_q V_s  in the N_q term
 
-    Fill law (``fill_relief`` k, default 0: none; ``fill_exponent`` n, 8):
+    Fill relief (``fill_relief`` k, default 0: none; ``fill_exponent`` n, 8):
     the cutting force falls as the bucket comes full::
 
         F <- (1 - k (V_held / capacity)^n) F          (V_held = min(V_s, capacity))
 
     Fitted per soil type on the field digs' statics (hydrasim.soil.soil_types,
-    docs/soil.md "Soil types and the fill law"): k 0.46, n 16, the force
+    docs/soil.md "Soil types and the fill relief"): k 0.46, n 16, the force
     halving over the last fifth of the fill, where the critical depth had
     stood in for it. What in the soil does it is not established (a full
     bucket that takes no more soil, which then spills past the lip rather than
     fails in a wedge, is one reading).
+
+    Several soils (``soil_name``, default empty: any soil): a circuit for a
+    machine that digs in more than one soil holds one ``fee_soil`` per soil,
+    each named by its type as the logs' metas name it (``soil: sandy loam,
+    moist`` is of type ``sandy loam``), their ``fx``, ``fz`` and ``payload``
+    summed (``sum`` components) into the linkage. Each log then runs with the
+    soil its meta names ``present`` (1) and the others absent (0: no force, no
+    payload), as it runs in the terrain its meta records (compare.apply_soil;
+    ``hydrasim.soil.soil_types.add_soil`` adds a soil to a circuit so).
 
     A hard inclusion (a boulder, a frozen or compacted patch, a hard layer)
     is the box ``inclusion_x`` = [x0, x1] by ``inclusion_z`` = [z0, z1]
@@ -257,7 +267,11 @@ class FEESoil(Component):
               Param("fill_relief", "1", 0.0, "share of the cutting force lost when the bucket "
                     "is full (0: none)", "nonnegative"),
               Param("fill_exponent", "1", 8.0, "how late in the fill the force falls",
-                    "positive"))
+                    "positive"),
+              Param("soil_name", "", "", "the soil type this model is of, as a log's meta "
+                    "names it (the text before the first comma; empty: any)", kind="str"),
+              Param("present", "1", 1.0, "1: the run digs in this soil, 0: not (set per log "
+                    "from its meta when soil_name is given)", "nonnegative"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
@@ -279,4 +293,4 @@ class FEESoil(Component):
                 self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
             [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"],
              self["critical_depth"], self["surcharge"], self["rake_offset"],
-             self["fill_relief"], self["fill_exponent"]]
+             self["fill_relief"], self["fill_exponent"], self["present"]]

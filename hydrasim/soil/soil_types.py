@@ -1,4 +1,4 @@
-"""Soils by type, and the fill law: one excavator, several soils.
+"""Soils by type, and the fill relief: one excavator, several soils.
 
 A log's meta names the soil it was dug in (``soil: sandy loam, moist,
 undisturbed``). Digs in the same soil share its strength; digs in another
@@ -8,7 +8,7 @@ groups digs by the soil they name and fits, together:
 - per soil type ``s``: ``Psi_s = (phi, delta, c)`` (the unit mass ``gamma``
   held: the payload pins it, docs/soil.md);
 - shared by every soil (properties of the bucket and of the law, not of the
-  material): the rake offset (``fee_soil.rake_offset``), and the **fill law**
+  material): the rake offset (``fee_soil.rake_offset``), and the **fill relief**
   (``fee_soil.fill_relief`` k, ``fill_exponent`` n): the cutting force falls
   as the bucket comes full::
 
@@ -20,9 +20,9 @@ groups digs by the soil they name and fits, together:
 
 Why: with the three field digs fitted per soil the law of the 1 m dig is the
 plain FEE depth law (no critical depth) with the force halving over the last
-fifth of the fill (k 0.47, n 8-16); pooled over two soils the fill law is
+fifth of the fill (k 0.47, n 8-16); pooled over two soils the fill relief is
 not seen at all (k fits to 0) and the critical depth stands in for it
-(docs/soil.md, "Soil types and the fill law").
+(docs/soil.md, "Soil types and the fill relief").
 
 Fit: least squares with the exact Jacobian (the FEE's partials from
 :func:`hydrasim.soil.estimate.fee_wrench_jacobian` scaled by the fill
@@ -140,7 +140,7 @@ def _cut_and_pay(geo, width, phi, delta, c, gamma):
 
 def model_wrench(geom, psi, mask=None, rake_offset=0.0, fill_relief=0.0, fill_exponent=8.0,
                  critical_depth=0.0) -> np.ndarray:
-    """(n, 3) wrench of the fill law for soil ``psi`` = (phi, delta, c, gamma)
+    """(n, 3) wrench of the fill relief for soil ``psi`` = (phi, delta, c, gamma)
     on the samples ``mask`` of ``geom`` (its rake from the inclination plus
     ``rake_offset``)."""
     m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
@@ -227,7 +227,7 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
                   grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
                   critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
                   workers: int | None = None) -> SoilsFit:
-    """Fit the fill law to digs grouped by soil type (see the module
+    """Fit the fill relief to digs grouped by soil type (see the module
     docstring). ``geoms``: soil type -> DigGeometry (digs of one type
     concatenated, :meth:`DigGeometry.concat`; each needs its
     ``inclination``); ``masks``: the samples used per type (default
@@ -277,3 +277,50 @@ def geometries_by_soil(machine, logs) -> dict:
     from hydrasim.soil.dig import from_log
     return {s: DigGeometry.concat([from_log(machine, lg) for lg in group])
             for s, group in group_by_soil(logs).items()}
+
+
+#: the soil model's outputs that a second soil adds to (through ``sum`` components)
+_SUMMED = ("fx", "fz", "payload")
+
+
+def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
+             template: str = "soil", template_soil: str | None = None):
+    """Give ``circuit`` a second soil: a copy of the ``fee_soil`` ``template``
+    named ``name``, for soil type ``soil_name``, with ``values`` (SI) set; its
+    inputs read what the template's read, and its ``fx``, ``fz`` and
+    ``payload`` are summed with the template's (a ``sum`` component each,
+    ``NAME_fx`` ...) wherever those went. ``template_soil``: the template's own
+    soil type (else it must have one). Each log then runs in the soil its meta
+    names (compare.apply_soil). Returns the new component."""
+    import copy
+    from hydrasim.components import REGISTRY
+    t = circuit.component(template)
+    if t.type_name != "fee_soil":
+        raise ValueError(f"{template!r} is a {t.type_name}, not a fee_soil")
+    if template_soil is not None:
+        t.values["soil_name"] = template_soil
+    if not t["soil_name"].strip():
+        raise ValueError(f"the soil model {template!r} serves any soil: give it its "
+                         "soil_name (template_soil) before adding another")
+    new = copy.deepcopy(t)
+    new.name = name
+    new.values.update(values or {})
+    new.values["soil_name"] = soil_name
+    new.values["present"] = 1.0
+    circuit.add(new)
+    signals = list(circuit.signals)
+    for src, dst, loc in signals:
+        if dst[0] == template:                      # the same inputs
+            circuit.signals.append((src, (name, dst[1]), loc))
+    for port in _SUMMED:
+        outs = [(s, d, loc) for s, d, loc in circuit.signals if s == (template, port)]
+        if not outs:
+            continue
+        total = circuit.add(REGISTRY["sum"](f"{name}_{port}", {}))
+        for s, d, loc in outs:
+            circuit.signals.remove((s, d, loc))
+            circuit.signals.append(((total.name, "out"), d, loc))
+        loc = outs[0][2]
+        circuit.signals.append(((template, port), (total.name, "in1"), loc))
+        circuit.signals.append(((name, port), (total.name, "in2"), loc))
+    return new

@@ -1,7 +1,8 @@
-"""Soils by type and the fill law (hydrasim.soil.soil_types): the metas'
+"""Soils by type and the fill relief (hydrasim.soil.soil_types): the metas'
 soil names, recovery of two soils' strengths with the shared rake offset
-and fill law from wrenches the model generated (5 % noise), the law
-against the plain estimator, and the fee_soil component's fill law."""
+and fill relief from wrenches the model generated (5 % noise), the law
+against the plain estimator, and the fee_soil component's fill relief."""
+import copy
 import dataclasses
 import math
 
@@ -36,7 +37,7 @@ def logs():
 
 
 def _synthetic(g, psi, seed):
-    """The dig's geometry with the fill law's wrench (soil ``psi``, the
+    """The dig's geometry with the fill relief's wrench (soil ``psi``, the
     module's offset, relief and exponent) plus 5 % noise on each component."""
     return noisy(g, T.model_wrench(g, psi, None, OFFSET, RELIEF, EXPONENT), seed)
 
@@ -67,7 +68,7 @@ def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
     12.5 deg, fill relief 0.45, exponent 8), 5 % noise: the profile lands on
     the offset and the exponent, the relief within 10 %, each soil's phi,
     delta and c within 10 %; pooling the two soils as one, or leaving out
-    the fill law, fits those wrenches 1.2 times worse or more."""
+    the fill relief, fits those wrenches 1.2 times worse or more."""
     digs = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 1),
             "b": _synthetic(from_log(machine, logs["dig_2m"]), SOIL_B, 2)}
     fit = T.fit_fee_soils(digs, grid=(0.0, 10.0, 20.0), exponents=(4.0, 8.0, 16.0), workers=2)
@@ -117,3 +118,47 @@ def test_fee_soil_applies_the_fill_law():
                              soil["phi"], soil["delta"], soil["cohesion"], soil["density"], 0.0)
         assert r["soil.force"][k] == pytest.approx(ref * (1 - 0.5 * (held[k] / cap) ** 4),
                                                    rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def two_soils():
+    """The soil circuit with its soil for sandy loam and a second, weaker one
+    for loamy sand (add_soil)."""
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    sand = T.add_soil(c, "sand", "loamy sand", {"phi": math.radians(25), "cohesion": 0.0},
+                      template_soil="sandy loam")
+    return c, sand
+
+
+def test_each_log_digs_in_the_soil_its_meta_names(two_soils, logs):
+    """dig_1m (sandy loam) meets only the circuit's soil, dig_2m (loamy sand)
+    only the added one; the linkage gets the present soil's force and payload."""
+    c, sand = two_soils
+    for log, here, away in ((logs["dig_1m"], "soil", "sand"), (logs["dig_2m"], "sand", "soil")):
+        cmp = compare.compare(c, log)
+        r = cmp.result
+        assert any(f"{away}: absent" in n for n in cmp.notes)
+        assert c.component(here)["present"] == 1.0 and c.component(away)["present"] == 0.0
+        assert np.all(r[f"{away}.force"] == 0.0) and np.all(r[f"{away}.payload"] == 0.0)
+        assert r[f"{here}.force"].max() > 20e3
+        np.testing.assert_array_equal(r["sand_fx.out"], r[f"{here}.fx"])
+        np.testing.assert_array_equal(r["sand_payload.out"], r[f"{here}.payload"])
+        # the absent soil's law, had it been there, differs: phi 25 against 24.1 deg and no cohesion
+        assert c.component("soil")["cohesion"] > 0 and sand["cohesion"] == 0.0
+
+
+def test_a_log_in_a_soil_no_model_is_for_is_refused(two_soils, logs):
+    c, _ = two_soils
+    clay = copy.copy(logs["dig_1m"])
+    clay.meta = dict(clay.meta, soil="clay, stiff")
+    with pytest.raises(hydrasim.HydrasimError, match="dug in 'clay'.*'sandy loam', 'loamy sand'"):
+        compare.apply_soil(c, clay)
+    unnamed = copy.copy(logs["dig_1m"])
+    unnamed.meta = {k: v for k, v in unnamed.meta.items() if k != "soil"}
+    assert compare.apply_soil(c, unnamed) == []          # names none: as declared
+
+
+def test_add_soil_needs_the_templates_soil():
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    with pytest.raises(ValueError, match="serves any soil"):
+        T.add_soil(c, "sand", "loamy sand")
