@@ -265,7 +265,7 @@ class FEESoil(Component):
               Param("rake_offset", "rad", 0.0, "added to the tooth's inclination to give "
                     "the rake the soil sees (then limited to 15..90 deg)"),
               Param("fill_relief", "1", 0.0, "share of the cutting force lost when the bucket "
-                    "is full (0: none)", "nonnegative"),
+                    "is full (0: none)", "fraction"),
               Param("fill_exponent", "1", 8.0, "how late in the fill the force falls",
                     "positive"),
               Param("soil_name", "", "", "the soil type this model is of, as a log's meta "

@@ -33,6 +33,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | soil_critical_depth | each soil model | ``critical_depth`` [m] (the wedge's depth saturates) |
 | soil_surcharge | each soil model | ``surcharge`` [1] (share of the swept soil on the wedge, refit) |
 | soil_rake_offset | each soil model | ``rake_offset`` [rad] (added to the tooth's inclination, refit) |
+| soil_fill_relief | each soil model | ``fill_relief`` [1] (the cutting force's share lost with a full bucket, refit) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
@@ -164,6 +165,11 @@ def _soil(circuit, name, c) -> list[Candidate]:
         circuit, [f"{name}.rake_offset"], math.radians(-15), math.radians(40), r)], [r],
         [r + math.radians(10)], "rake offset: the blade the soil sees is steeper (or flatter) "
         "than the tooth's inclination; the force's dependence on the bucket's attitude"))
+    k = c["fill_relief"]
+    out.append(Candidate("soil_fill_relief", name, [_fp(
+        circuit, [f"{name}.fill_relief"], 0.0, 0.95, k)], [k], [k + 0.3 if k < 0.6 else 0.5 * k],
+        "fill relief: the cutting force falls as the bucket comes full, "
+        "1 - k (V_held / capacity)^n (the declared share refitted; n as declared)"))
     return out
 
 

@@ -5,8 +5,8 @@ soil effects only, must name the soil friction angle, recover it within 15 %
 and cut the holdout NRMSE at least in half. The same for the deep-cut law's
 parts: digs made with the circuit's critical depth replayed by a circuit
 without one, digs made without surcharge replayed by one that declares
-Luengo's full surcharge, and digs made with its rake offset replayed by one
-without. One round each (``max_effects=1``): what is checked is the first
+Luengo's full surcharge, digs made with its rake offset replayed by one
+without, and digs made with a fill relief replayed by one without. One round each (``max_effects=1``): what is checked is the first
 effect named, its value and the holdout; that the loop stops when nothing is
 missing is checked by the clean cases of test_diagnose.py (the second round
 took a quarter of these tests' time: 171 s against 128 s for the four)."""
@@ -25,7 +25,8 @@ from tests.conftest import ROOT
 SOIL = ROOT / "circuits" / "excavator_20t_soil.yaml"
 FIELD = ROOT / "data" / "excavator-field"
 SOIL_EFFECTS = ["soil_friction", "soil_tool_friction", "soil_density", "soil_cohesion"]
-DEEP_EFFECTS = SOIL_EFFECTS + ["soil_critical_depth", "soil_surcharge", "soil_rake_offset"]
+DEEP_EFFECTS = SOIL_EFFECTS + ["soil_critical_depth", "soil_surcharge", "soil_rake_offset",
+                               "soil_fill_relief"]
 
 
 def synthetic_dig(tmp_path, name, truth, seed, noise=0.01):
@@ -53,20 +54,24 @@ def synthetic_dig(tmp_path, name, truth, seed, noise=0.01):
     return read_log(path)
 
 
+def found(d, winner):
+    """The loop named ``winner`` first (evidence and acceptance) and halved the
+    holdout NRMSE; returns its fitted value."""
+    assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
+    assert d.rounds[0].evidence[0][0] == winner
+    before = np.mean([m.nrmse for m in d.before_holdout])
+    after = np.mean([m.nrmse for m in d.after_holdout])
+    assert after <= 0.5 * before
+    return d.values[len(d.params) - len(d.effects[0].params)]
+
+
 def test_diagnose_refits_the_soil_a_dig_was_made_in(tmp_path):
     truth = {"soil.phi": math.radians(20.0)}
     fit = synthetic_dig(tmp_path, "dig_surface", truth, seed=1)
     hold = synthetic_dig(tmp_path, "dig_1m", truth, seed=2)
     d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2, effects=SOIL_EFFECTS,
                  max_effects=1)
-    assert d.accepted and d.accepted[0] == "soil_friction(soil)", \
-        [r.evidence[:3] for r in d.rounds]
-    assert d.rounds[0].evidence[0][0] == "soil_friction(soil)"
-    k = len(d.params) - len(d.effects[0].params)
-    assert d.values[k] == pytest.approx(truth["soil.phi"], rel=0.15)
-    before = np.mean([m.nrmse for m in d.before_holdout])
-    after = np.mean([m.nrmse for m in d.after_holdout])
-    assert after <= 0.5 * before
+    assert found(d, "soil_friction(soil)") == pytest.approx(truth["soil.phi"], rel=0.15)
 
 
 @pytest.mark.parametrize("param, declared, winner", [
@@ -86,13 +91,21 @@ def test_diagnose_finds_the_deep_cut_law(tmp_path, param, declared, winner):
     c = hydrasim.load_circuit(SOIL)
     c.component("soil").values[param] = declared
     d = diagnose(c, [fit], [hold], workers=2, effects=DEEP_EFFECTS, max_effects=1)
-    assert d.accepted and d.accepted[0] == winner, [r.evidence[:3] for r in d.rounds]
-    assert d.rounds[0].evidence[0][0] == winner
-    k = len(d.params) - len(d.effects[0].params)
+    value = found(d, winner)
     if truth > 0:
-        assert d.values[k] == pytest.approx(truth, rel=0.15)
+        assert value == pytest.approx(truth, rel=0.15)
     else:                           # no surcharge: the share fitted to (near) nought
-        assert abs(d.values[k]) < 0.05
-    before = np.mean([m.nrmse for m in d.before_holdout])
-    after = np.mean([m.nrmse for m in d.after_holdout])
-    assert after <= 0.5 * before
+        assert abs(value) < 0.05
+
+
+def test_diagnose_finds_the_fill_relief(tmp_path):
+    """Digs made with the cutting force falling as the bucket fills (fill
+    relief 0.45, exponent 8: the field digs' law by soil type, soil.md),
+    replayed by the soil circuit without it: the 1 m dig fitted (its bucket
+    comes full in the drag), the 2 m dig held out."""
+    truth = {"soil.fill_relief": 0.45}
+    fit = synthetic_dig(tmp_path, "dig_1m", truth, seed=3)
+    hold = synthetic_dig(tmp_path, "dig_2m", truth, seed=4)
+    d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2, effects=DEEP_EFFECTS,
+                 max_effects=1)
+    assert found(d, "soil_fill_relief(soil)") == pytest.approx(0.45, rel=0.15)
