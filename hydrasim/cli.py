@@ -24,7 +24,7 @@ import os
 import sys
 import time
 
-from hydrasim.errors import HydrasimError, Interrupted, SolverError
+from hydrasim.errors import Diagnostic, HydrasimError, Interrupted, SolverError
 from hydrasim.result import guard_outputs
 
 
@@ -281,10 +281,9 @@ def cmd_diagnose(args) -> int:
 
 def cmd_oil_column(args) -> int:
     import hydrasim
-    from hydrasim.calibration.yaml_edit import calibrated_text
     from hydrasim.diagnose import oil_column as OC
     from hydrasim.fielddata import read_log
-    from hydrasim.result import atomic_write, file_sha256, now_iso
+    from hydrasim.result import file_sha256, now_iso
     circuit = hydrasim.load_circuit(args.circuit)
     if args.output:
         guard_outputs([args.output], [args.circuit] + list(args.logs))
@@ -301,20 +300,93 @@ def cmd_oil_column(args) -> int:
     if not changes:
         raise HydrasimError(f"nothing written to {args.output}: the oil column was not "
                             "identified from these logs")
-    with open(args.circuit, encoding="utf-8") as f:
-        text = f.read()
     header = [f"oil column measured by hydrasim {hydrasim.__version__} on {now_iso()} from "
               f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
               "logs: " + ", ".join(args.logs)] + [f"  {line}" for line in OC.apply(circuit, oc)]
+    _write_edited(args.circuit, args.output, changes, header, "measured")
+    return 0
+
+
+def _write_edited(source: str, output: str, changes, header, what: str) -> None:
+    """``source``'s text with ``changes`` (key, value, unit) written in and the
+    ``header`` comment, to the new file ``output``, once it loads from there."""
+    import hydrasim
+    from hydrasim.calibration.yaml_edit import calibrated_text
+    from hydrasim.result import atomic_write
+    with open(source, encoding="utf-8") as f:
+        text = f.read()
     new = calibrated_text(text, changes, header)
     try:                                   # the file to be written must load from there
-        hydrasim.loads_circuit(new, args.output)
+        hydrasim.loads_circuit(new, output)
     except HydrasimError as exc:
-        raise HydrasimError(f"nothing written: the measured circuit could not be loaded from "
-                            f"{args.output}:\n{exc}\n(a file the circuit names by a relative "
+        raise HydrasimError(f"nothing written: the {what} circuit could not be loaded from "
+                            f"{output}:\n{exc}\n(a file the circuit names by a relative "
                             "path is not found from there; write it beside the circuit)") from None
-    atomic_write(args.output, new)
-    print(f"\nwrote {args.output} ({args.circuit} is unchanged)")
+    atomic_write(output, new)
+    print(f"\nwrote {output} ({source} is unchanged)")
+
+
+def cmd_soil(args) -> int:
+    import dataclasses
+    import math
+
+    import hydrasim
+    from hydrasim.fielddata import read_log
+    from hydrasim.result import file_sha256, now_iso
+    from hydrasim.soil import soil_types as ST
+    from hydrasim.soil.dig import Machine
+    circuit = hydrasim.load_circuit(args.circuit)
+    if args.output:
+        guard_outputs([args.output], [args.circuit] + list(args.logs))
+    soils = [n for n, c in circuit.components.items() if c.type_name == "fee_soil"]
+    try:
+        machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
+    except ValueError as exc:
+        raise HydrasimError(f"{args.circuit}: {exc}") from None
+    logs = [read_log(p) for p in args.logs]
+    groups = ST.group_by_soil(logs)
+    geoms = ST.geometries_by_soil(machine, logs)
+    try:
+        fit = ST.fit_fee_soils(geoms, gamma=_si(args.gamma, "kg/m^3", "--gamma"))
+    except ValueError as exc:
+        raise HydrasimError(f"soil not fitted: {exc}") from None
+    deg = math.degrees
+    print(f"soil by type on the statics of {', '.join(lg.name for lg in logs)} "
+          f"({fit.seconds:.1f} s; docs/soil.md)")
+    print(f"  shared: rake offset {deg(fit.rake_offset):.1f} deg, fill relief "
+          f"{fit.fill_relief:.3f} +- {fit.fill_relief_std:.3f} (the cutting force's share lost "
+          f"with a full bucket), fill exponent {fit.fill_exponent:g}; force RMS "
+          f"{fit.rms / 1e3:.2f} kN")
+    print("  | soil type | digs | phi [deg] | delta [deg] | cohesion [kPa] | density [kg/m^3] "
+          "| samples | force RMS [kN] |")
+    for name, sf in fit.soils.items():
+        v, e = sf.values, sf.std
+        print(f"  | {name or '(not named)'} | {', '.join(lg.name for lg in groups[name])} | "
+              f"{deg(v[0]):.1f} +- {deg(e[0]):.1f} | {deg(v[1]):.1f} +- {deg(e[1]):.1f} | "
+              f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | {sf.n} | "
+              f"{sf.rms / 1e3:.2f} |")
+    if not args.output:
+        return 0
+    if len(fit.soils) > 1:
+        raise HydrasimError(Diagnostic(
+            f"nothing written to {args.output}: the logs are in {len(fit.soils)} soils "
+            f"({', '.join(repr(n) for n in fit.soils)}) and a fee_soil holds one",
+            suggestion="pass the digs of one soil, or declare a fee_soil per soil type with "
+            "its soil_name (docs/soil.md, 'Several soils in one circuit')"))
+    if len(soils) != 1:
+        raise HydrasimError(f"nothing written to {args.output}: {args.circuit} has "
+                            f"{len(soils)} fee_soil models; the fit is for one")
+    name = soils[0]
+    units = {"phi": "deg", "delta": "deg", "rake_offset": "deg"}
+    changes = []
+    for key, value in fit.component_values(next(iter(fit.soils))).items():
+        unit = units.get(key, circuit.component(name).param(key).unit)
+        shown = deg(value) if unit == "deg" else value
+        changes.append((f"{name}.{key}", shown, unit))
+    header = [f"soil fitted by hydrasim {hydrasim.__version__} on {now_iso()} from "
+              f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
+              "on the statics of: " + ", ".join(args.logs)]
+    _write_edited(args.circuit, args.output, changes, header, "fitted")
     return 0
 
 
@@ -638,6 +710,17 @@ def build_parser() -> argparse.ArgumentParser:
     oc.add_argument("-o", "--output", help="write the circuit with the measured values to "
                     "this new file (default: only report)")
     oc.set_defaults(func=cmd_oil_column)
+    so = sub.add_parser("soil", help="fit the soil on digs' statics by soil type (the "
+                        "logs' metas): strengths per soil, rake offset and fill relief "
+                        "shared (no simulation)")
+    so.add_argument("circuit", help="excavator circuit with an excavator_linkage (and a "
+                    "fee_soil for the bucket)")
+    so.add_argument("logs", nargs="+", help="dig log CSV(s), each with its NAME.meta.yaml")
+    so.add_argument("--gamma", default="1700 kg/m^3", help="soil unit mass, held "
+                    "(default 1700 kg/m^3)")
+    so.add_argument("-o", "--output", help="write the circuit with the fitted soil to this "
+                    "new file (digs of one soil; default: only report)")
+    so.set_defaults(func=cmd_soil)
     pl = sub.add_parser("plan", help="plan a dig: simulate candidate AutoDig digs, keep the "
                         "best by utility of volume, time and energy")
     pl.add_argument("circuit", help="AutoDig excavator circuit, e.g. "

@@ -162,3 +162,39 @@ def test_add_soil_needs_the_templates_soil():
     c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
     with pytest.raises(ValueError, match="serves any soil"):
         T.add_soil(c, "sand", "loamy sand")
+
+
+def test_soil_on_the_command_line(tmp_path):
+    """`hydrasim soil CIRCUIT DIG... [-o NEW]`: the table per soil type; a new
+    circuit with the fitted soil for the digs of one soil (the user's file
+    untouched, the values the estimator's); digs of two soils are reported
+    but not written, with the reason."""
+    import shutil
+    import subprocess
+    import sys
+    (tmp_path / "circuits").mkdir()
+    shutil.copytree(ROOT / "linkage", tmp_path / "linkage")
+    circuit = tmp_path / "circuits" / "soil.yaml"
+    shutil.copy(ROOT / "circuits" / "excavator_20t_soil.yaml", circuit)
+    before = circuit.read_bytes()
+
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "hydrasim.cli", "soil", str(circuit),
+                               *args], capture_output=True, text=True, timeout=300)
+    digs = [str(DIGS / f"{n}.csv") for n in ("dig_surface", "dig_1m", "dig_2m")]
+    out = tmp_path / "circuits" / "two.yaml"
+    p = run(*digs, "-o", str(out))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert "| sandy loam | dig_surface, dig_1m |" in p.stdout and "| loamy sand | dig_2m |" in p.stdout
+    assert "nothing written" in p.stderr and "2 soils" in p.stderr and not out.exists()
+    out = tmp_path / "circuits" / "sandy_loam.yaml"
+    p = run(*digs[:2], "-o", str(out))
+    assert p.returncode == 0, p.stderr
+    assert circuit.read_bytes() == before
+    assert out.read_text().startswith("# soil fitted by hydrasim")
+    m = dataclasses.replace(Machine.from_circuit(hydrasim.load_circuit(circuit)), rake_offset=0.0)
+    ref = T.fit_fee_soils(T.geometries_by_soil(m, [read_log(d) for d in digs[:2]]))
+    got = hydrasim.load_circuit(out).component("soil")
+    for key, value in ref.component_values("sandy loam").items():
+        assert got[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
+    assert got["fill_relief"] > 0.3 and got["critical_depth"] == 0.0
