@@ -198,3 +198,59 @@ def test_soil_on_the_command_line(tmp_path):
     for key, value in ref.component_values("sandy loam").items():
         assert got[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
     assert got["fill_relief"] > 0.3 and got["critical_depth"] == 0.0
+
+
+TWO_SOILS_YAML = """\
+  sand:
+    type: fee_soil
+    soil_name: loamy sand
+    phi: 25 deg
+    delta: 20.7 deg
+    cohesion: 0
+    critical_depth: 0.980 m
+    surcharge: 0
+    rake_offset: 20 deg
+    width: 1.1 m
+    terrain_x: [-2, 14]
+    terrain_z: [0, 0]
+  tip_fx: {type: sum}
+  tip_fz: {type: sum}
+  payload: {type: sum}
+"""
+TWO_SOILS_WIRING = """\
+  - [att.tip_x, soil.tip_x, sand.tip_x]
+  - [att.tip_z, soil.tip_z, sand.tip_z]
+  - [att.tip_vx, soil.tip_vx, sand.tip_vx]
+  - [att.tip_vz, soil.tip_vz, sand.tip_vz]
+  - [att.bucket_abs, soil.bucket_abs, sand.bucket_abs]
+  - [soil.fx, tip_fx.in1]
+  - [sand.fx, tip_fx.in2]
+  - [tip_fx.out, att.tip_fx]
+  - [soil.fz, tip_fz.in1]
+  - [sand.fz, tip_fz.in2]
+  - [tip_fz.out, att.tip_fz]
+  - [soil.payload, payload.in1]
+  - [sand.payload, payload.in2]
+  - [payload.out, att.payload]
+"""
+
+
+def test_two_soils_declared_in_yaml_dig_as_add_soil_builds_them(two_soils, logs):
+    """The soil circuit with a second fee_soil and the sums written in YAML
+    (as docs/soil.md shows) replays dig_2m as the circuit add_soil built."""
+    path = ROOT / "circuits" / "excavator_20t_soil.yaml"
+    text = path.read_text()
+    old = "".join(f"  - [att.{p}, soil.{p}]\n" for p in ("tip_x", "tip_z", "tip_vx", "tip_vz",
+                                                       "bucket_abs")) + \
+        "  - [soil.fx, att.tip_fx]\n  - [soil.fz, att.tip_fz]\n  - [soil.payload, att.payload]\n"
+    assert old in text
+    text = text.replace(old, TWO_SOILS_WIRING).replace(
+        "    type: fee_soil\n", "    type: fee_soil\n    soil_name: sandy loam\n").replace(
+        "  boom_cmd: {type: constant, value: 0}\n", TWO_SOILS_YAML +
+        "  boom_cmd: {type: constant, value: 0}\n")
+    c = hydrasim.loads_circuit(text, str(path))
+    r = compare.compare(c, logs["dig_2m"]).result
+    ref = compare.compare(two_soils[0], logs["dig_2m"]).result
+    assert c.component("soil")["present"] == 0.0 and c.component("sand")["present"] == 1.0
+    np.testing.assert_allclose(r["sand.force"], ref["sand.force"], rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(r["tip_fx.out"], ref["sand_fx.out"], rtol=1e-6, atol=1e-3)
