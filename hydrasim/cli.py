@@ -365,6 +365,13 @@ def cmd_soil(args) -> int:
               f"{deg(v[0]):.1f} +- {deg(e[0]):.1f} | {deg(v[1]):.1f} +- {deg(e[1]):.1f} | "
               f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | {sf.n} | "
               f"{sf.rms / 1e3:.2f} |")
+    if args.plot:
+        import os
+
+        from hydrasim.soil.dig import from_log
+        os.makedirs(args.plot, exist_ok=True)
+        digs = {lg.name: (ST.soil_type(lg), from_log(machine, lg)) for lg in logs}
+        print(f"wrote {ST.plot_fit(fit, digs, os.path.join(args.plot, 'soil_fit.png'))}")
     if not args.output:
         return 0
     if len(fit.soils) > 1:
@@ -720,6 +727,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default 1700 kg/m^3)")
     so.add_argument("-o", "--output", help="write the circuit with the fitted soil to this "
                     "new file (digs of one soil; default: only report)")
+    so.add_argument("--plot", metavar="DIR", help="folder for soil_fit.png: each dig's "
+                    "statics against the fitted law")
     so.set_defaults(func=cmd_soil)
     pl = sub.add_parser("plan", help="plan a dig: simulate candidate AutoDig digs, keep the "
                         "best by utility of volume, time and energy")

@@ -324,3 +324,33 @@ def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
         circuit.signals.append(((template, port), (total.name, "in1"), loc))
         circuit.signals.append(((name, port), (total.name, "in2"), loc))
     return new
+
+
+def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
+    """A PNG of each dig's tip force as the payload-free statics read it
+    against the fitted law of its soil type, over time: ``digs`` maps a dig's
+    name to (soil type, DigGeometry). The samples the fit used (in the soil,
+    moving) are marked. Returns ``path``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(len(digs), 1, figsize=(10, 2.8 * len(digs) + 0.6), squeeze=False)
+    for ax, (name, (soil, g)) in zip(axes[:, 0], digs.items()):
+        W = fit.predict_wrench(soil, g)
+        used = E.default_mask(g)
+        ax.plot(g.t, g.force / 1e3, color="k", lw=2.2, alpha=0.35, label="log's statics")
+        ax.plot(g.t, np.hypot(W[:, 0], W[:, 1]) / 1e3, color="C0", lw=1.0,
+                label=f"fitted law ({soil})")
+        ax.fill_between(g.t, 0, 1, where=used, color="C2", alpha=0.08,
+                        transform=ax.get_xaxis_transform(), label="samples fitted")
+        ax.set_ylabel("tip force [kN]")
+        ax.set_title(f"{name}: {soil}, force RMS {fit.soils[soil].rms / 1e3:.1f} kN "
+                     f"(its type's samples)", fontsize=9)
+        ax.legend(fontsize=8, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"soil by type: rake offset {math.degrees(fit.rake_offset):.1f} deg, fill "
+                 f"relief {fit.fill_relief:.2f}, exponent {fit.fill_exponent:g}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

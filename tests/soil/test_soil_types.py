@@ -183,8 +183,10 @@ def test_soil_on_the_command_line(tmp_path):
                                *args], capture_output=True, text=True, timeout=300)
     digs = [str(DIGS / f"{n}.csv") for n in ("dig_surface", "dig_1m", "dig_2m")]
     out = tmp_path / "circuits" / "two.yaml"
-    p = run(*digs, "-o", str(out))
+    p = run(*digs, "-o", str(out), "--plot", str(tmp_path / "plots"))
     assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    png = tmp_path / "plots" / "soil_fit.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20e3
     assert "| sandy loam | dig_surface, dig_1m |" in p.stdout and "| loamy sand | dig_2m |" in p.stdout
     assert "nothing written" in p.stderr and "2 soils" in p.stderr and not out.exists()
     out = tmp_path / "circuits" / "sandy_loam.yaml"
