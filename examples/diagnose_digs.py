@@ -78,17 +78,19 @@ def soil_by_type(circuit, fit_digs, held) -> tuple[ST.SoilsFit, str]:
     ``fee_soil`` per type in ``circuit`` (the circuit's ``soil`` for the
     first, :func:`hydrasim.soil.soil_types.add_soil` for the others; each log
     then runs in the soil its meta names). When no fit dig is of the held-out
-    log's type, the first type's model serves any soil (a prediction across
-    soils). Returns the fit and a line saying which soil the held-out dig got."""
+    log's type, a model without a soil name, with the first type's values,
+    serves it (a prediction across soils). Returns the fit and a line saying which soil the held-out dig got."""
     machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     fit = ST.fit_fee_soils(ST.geometries_by_soil(machine, fit_digs))
     types = list(fit.soils)
     want = ST.soil_type(held)
     soil = circuit.component("soil")
     soil.values.update(fit.component_values(types[0]))
-    soil.values["soil_name"] = types[0] if want in fit.soils else ""
+    soil.values["soil_name"] = types[0]
     for k, name in enumerate(types[1:], start=2):
         ST.add_soil(circuit, f"soil_{k}", name, fit.component_values(name))
+    if want not in fit.soils:       # a model for any other soil: the first type's
+        ST.add_soil(circuit, "soil_other", "", fit.component_values(types[0]))
     if want in fit.soils:
         return fit, f"the held-out dig's soil ({want}) fitted on the digs of that soil"
     return fit, (f"no fit dig is of the held-out dig's soil ({want}): it gets the "

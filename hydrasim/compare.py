@@ -313,35 +313,41 @@ def apply_terrain(circuit: Circuit, log: Log) -> list[str]:
 
 
 def apply_soil(circuit: Circuit, log: Log) -> list[str]:
-    """Make present the soil the log was dug in: every ``fee_soil`` with a
+    """Make present the soil the log was dug in. A ``fee_soil`` with a
     ``soil_name`` is present (1) when that name is the soil type the log's meta
     names (``hydrasim.soil.soil_types.soil_type``: ``soil: sandy loam, moist``
-    is ``sandy loam``) and absent (0) otherwise; a soil model without a name
-    serves any soil. A log that names no soil leaves every model as declared.
-    A log naming a soil that no model of the circuit is for, where every model
-    is named, is an error (the run would dig in no soil). Returns a note per
-    soil model changed."""
+    is ``sandy loam``) and absent (0) otherwise; the models without a name are
+    present when no named model is for the log's soil (they serve any other
+    soil) and absent when one is. A log that names no soil runs every model as
+    the circuit declares it. A log naming a soil that no model is for, where
+    every model is named, is an error (the run would dig in no soil). Returns a
+    note per soil model changed."""
+    from hydrasim.components.base import convert
     from hydrasim.soil.soil_types import soil_type
     soils = {n: c for n, c in circuit.components.items() if c.type_name == "fee_soil"}
     named = {n: c["soil_name"].split(",")[0].strip().lower() for n, c in soils.items()
              if c["soil_name"].strip()}
-    want = soil_type(log)
-    if not named or want is None:
+    if not named:
         return []
-    if want not in named.values() and len(named) == len(soils):
+    want = soil_type(log)
+    match = {n for n, kind in named.items() if kind == want}
+    if want is not None and not match and len(named) == len(soils):
         raise HydrasimError([Diagnostic(
             f"log {log.name} is dug in {want!r} (its meta's soil), but the circuit's soil "
             f"models are for {', '.join(repr(v) for v in named.values())}",
             Location(re.sub(r"\.csv$", "", str(log.path)) + ".meta.yaml"),
-            "add a fee_soil with that soil_name, or one without a "
-            "soil_name for any soil")], title="no soil for this log")
+            "add a fee_soil with that soil_name, or one without a soil_name for any soil")],
+            title="no soil for this log")
     notes = []
-    for name, kind in named.items():
-        present = 1.0 if kind == want else 0.0
-        if soils[name]["present"] != present:
-            soils[name].values["present"] = present
-            notes.append(f"{name}: {'present' if present else 'absent'} ({want} in the "
-                         "log's meta)")
+    for name, c in soils.items():
+        if want is None:            # as declared
+            present = float(convert(c.param("present"), c.raw.get("present", 1.0)))
+        else:
+            present = 1.0 if name in match or (not match and name not in named) else 0.0
+        if c["present"] != present:
+            c.values["present"] = present
+            said = f"{want} in the log's meta" if want else "the log names no soil"
+            notes.append(f"{name}: {'present' if present else 'absent'} ({said})")
     return notes
 
 

@@ -210,14 +210,17 @@ class FEESoil(Component):
     bucket that takes no more soil, which then spills past the lip rather than
     fails in a wedge, is one reading).
 
-    Several soils (``soil_name``, default empty: any soil): a circuit for a
+    Several soils (``soil_name``, default empty: any soil no named model is
+    for): a circuit for a
     machine that digs in more than one soil holds one ``fee_soil`` per soil,
     each named by its type as the logs' metas name it (``soil: sandy loam,
     moist`` is of type ``sandy loam``), their ``fx``, ``fz`` and ``payload``
     summed (``sum`` components) into the linkage. Each log then runs with the
     soil its meta names ``present`` (1) and the others absent (0: no force, no
     payload), as it runs in the terrain its meta records (compare.apply_soil;
-    ``hydrasim.soil.soil_types.add_soil`` adds a soil to a circuit so).
+    ``hydrasim.soil.soil_types.add_soil`` adds a soil to a circuit so); a
+    model without a name is present only where no named model is for the
+    log's soil.
 
     A hard inclusion (a boulder, a frozen or compacted patch, a hard layer)
     is the box ``inclusion_x`` = [x0, x1] by ``inclusion_z`` = [z0, z1]

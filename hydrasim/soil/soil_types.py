@@ -140,7 +140,7 @@ def _cut_and_pay(geo, width, phi, delta, c, gamma):
 
 def model_wrench(geom, psi, mask=None, rake_offset=0.0, fill_relief=0.0, fill_exponent=8.0,
                  critical_depth=0.0) -> np.ndarray:
-    """(n, 3) wrench of the fill relief for soil ``psi`` = (phi, delta, c, gamma)
+    """(n, 3) wrench of the law with the fill relief for soil ``psi`` = (phi, delta, c, gamma)
     on the samples ``mask`` of ``geom`` (its rake from the inclination plus
     ``rake_offset``)."""
     m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
@@ -290,8 +290,9 @@ def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
     inputs read what the template's read, and its ``fx``, ``fz`` and
     ``payload`` are summed with the template's (a ``sum`` component each,
     ``NAME_fx`` ...) wherever those went. ``template_soil``: the template's own
-    soil type (else it must have one). Each log then runs in the soil its meta
-    names (compare.apply_soil). Returns the new component."""
+    soil type (else it must have one). ``soil_name`` empty: the new model
+    serves the logs whose soil no named model is for. Each log then runs in the
+    soil its meta names (compare.apply_soil). Returns the new component."""
     import copy
     from hydrasim.components import REGISTRY
     t = circuit.component(template)

@@ -155,7 +155,8 @@ def test_a_log_in_a_soil_no_model_is_for_is_refused(two_soils, logs):
         compare.apply_soil(c, clay)
     unnamed = copy.copy(logs["dig_1m"])
     unnamed.meta = {k: v for k, v in unnamed.meta.items() if k != "soil"}
-    assert compare.apply_soil(c, unnamed) == []          # names none: as declared
+    compare.apply_soil(c, unnamed)                       # names none: as declared
+    assert c.component("soil")["present"] == 1.0 and c.component("sand")["present"] == 1.0
 
 
 def test_add_soil_needs_the_templates_soil():
@@ -256,3 +257,20 @@ def test_two_soils_declared_in_yaml_dig_as_add_soil_builds_them(two_soils, logs)
     assert c.component("soil")["present"] == 0.0 and c.component("sand")["present"] == 1.0
     np.testing.assert_allclose(r["sand.force"], ref["sand.force"], rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(r["tip_fx.out"], ref["sand_fx.out"], rtol=1e-6, atol=1e-3)
+
+
+def test_an_unnamed_soil_serves_the_soils_no_model_is_for(logs):
+    """A named sandy loam beside an unnamed model: dig_1m (sandy loam) meets
+    only the named one, dig_2m (loamy sand) only the unnamed one; a log naming
+    no soil runs both as declared."""
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    T.add_soil(c, "other", "", {"cohesion": 0.0}, template_soil="sandy loam")
+    compare.apply_soil(c, logs["dig_1m"])
+    assert (c.component("soil")["present"], c.component("other")["present"]) == (1.0, 0.0)
+    notes = compare.apply_soil(c, logs["dig_2m"])
+    assert (c.component("soil")["present"], c.component("other")["present"]) == (0.0, 1.0)
+    assert "other: present (loamy sand in the log's meta)" in notes
+    unnamed = copy.copy(logs["dig_1m"])
+    unnamed.meta = {k: v for k, v in unnamed.meta.items() if k != "soil"}
+    compare.apply_soil(c, unnamed)
+    assert (c.component("soil")["present"], c.component("other")["present"]) == (1.0, 1.0)
