@@ -166,7 +166,14 @@ def bench_soil(repeat):
         t0 = time.perf_counter()
         E.model_wrench(g, true, m)
         pred.append((time.perf_counter() - t0) / m.sum())
-    return statistics.median(fee), statistics.median(emp), statistics.median(pred)
+    # the soil by type on the three field digs (hydrasim soil; every core)
+    from hydrasim.soil import soil_types as ST
+    digs = [read_log(ROOT / "data" / "excavator-field" / f"{n}.csv")
+            for n in ("dig_surface", "dig_1m", "dig_2m")]
+    geoms = ST.geometries_by_soil(machine, digs)
+    by_type = [ST.fit_fee_soils(geoms).seconds for _ in range(repeat)]
+    return (statistics.median(fee), statistics.median(emp), statistics.median(pred),
+            statistics.median(by_type))
 
 
 def bench_plan(repeat, n=100):
@@ -263,7 +270,8 @@ def main(argv=None):
                     help="only diagnose on three free-air excavator logs (the whole effect "
                     "library; about 6 minutes per run)")
     ap.add_argument("--soil", action="store_true",
-                    help="only the soil estimation case (300 samples of dig_1m)")
+                    help="only the soil estimation cases (300 samples of dig_1m; the "
+                    "soil by type on the three field digs)")
     ap.add_argument("--plan", action="store_true",
                     help="only the dig planner case (100 candidate digs, pool, serial, Dask)")
     ap.add_argument("--surrogate", action="store_true",
@@ -326,10 +334,12 @@ def main(argv=None):
         print("\n".join(lines))
         return
     if args.soil:
-        fee, emp, pred = bench_soil(args.repeat)
+        fee, emp, pred, by_type = bench_soil(args.repeat)
         print(f"machine: {machine()}\nsoil estimation from 300 samples, median of {args.repeat}: "
               f"analytical (4 parameters, 16 starts, 3 refined) {fee * 1e3:.1f} ms, empirical "
-              f"{emp * 1e3:.2f} ms; FEE wrench prediction {pred * 1e6:.1f} us per sample")
+              f"{emp * 1e3:.2f} ms; FEE wrench prediction {pred * 1e6:.1f} us per sample\n"
+              f"soil by type on the three field digs (1,685 samples, two soils, the fill "
+              f"relief's profile on {os.cpu_count()} processes): {by_type:.1f} s")
         return
     if args.diagnose:
         med, lo, hi, d = bench_diagnose(args.repeat)
