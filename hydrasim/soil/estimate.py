@@ -210,8 +210,14 @@ def fit_fee(geom, mask=None, bounds=BOUNDS, fixed: dict | None = None, starts: i
         p[free] = u * _SCALE[free]
         return p
 
-    def model(u):
-        return fee_wrench_jacobian(d, w, rho, vs, vq, al, vx, vz, pw, *full(u))
+    last = {}
+
+    def model(u):       # least_squares asks for the residual, then the Jacobian, at one point
+        key = u.tobytes()
+        if key not in last:
+            last.clear()
+            last[key] = fee_wrench_jacobian(d, w, rho, vs, vq, al, vx, vz, pw, *full(u))
+        return last[key]
 
     def res(u):
         return ((model(u)[0] - W_meas) * weights).ravel() / scale_f
