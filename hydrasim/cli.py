@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import time
 
-from hydrasim.errors import Diagnostic, HydrasimError, Interrupted, SolverError
+from hydrasim.errors import Diagnostic, HydrasimError, Interrupted, Location, SolverError
 from hydrasim.result import guard_outputs
 
 
@@ -343,13 +344,25 @@ def cmd_soil(args) -> int:
         machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     except ValueError as exc:
         raise HydrasimError(f"{args.circuit}: {exc}") from None
+    from hydrasim.soil.dig import DigGeometry, from_log
     logs = [read_log(p) for p in args.logs]
     groups = ST.group_by_soil(logs)
-    geoms = ST.geometries_by_soil(machine, logs)
+    per_log = {}
+    for lg in logs:
+        try:
+            per_log[lg.name] = from_log(machine, lg)
+        except ValueError as exc:
+            raise HydrasimError(Diagnostic(
+                f"{lg.name}: {exc}", Location(re.sub(r"\.csv$", "", str(lg.path)) + ".meta.yaml"),
+                suggestion="the soil fit needs the terrain the dig started from: "
+                "terrain_before_m: {points_x_z: [[-2.0, 0.0], [14.0, 0.0]]} in the meta file")) \
+                from None
+    geoms = {s: DigGeometry.concat([per_log[lg.name] for lg in group])
+             for s, group in groups.items()}
     try:
         fit = ST.fit_fee_soils(geoms, gamma=_si(args.gamma, "kg/m^3", "--gamma"))
     except ValueError as exc:
-        raise HydrasimError(f"soil not fitted: {exc}") from None
+        raise HydrasimError(f"soil not fitted on {', '.join(lg.name for lg in logs)}: {exc}") from None
     deg = math.degrees
     print(f"soil by type on the statics of {', '.join(lg.name for lg in logs)} "
           f"({fit.seconds:.1f} s; docs/soil.md)")
@@ -367,10 +380,8 @@ def cmd_soil(args) -> int:
               f"{sf.rms / 1e3:.2f} |")
     if args.plot:
         import os
-
-        from hydrasim.soil.dig import from_log
         os.makedirs(args.plot, exist_ok=True)
-        digs = {lg.name: (ST.soil_type(lg), from_log(machine, lg)) for lg in logs}
+        digs = {lg.name: (ST.soil_type(lg), per_log[lg.name]) for lg in logs}
         print(f"wrote {ST.plot_fit(fit, digs, os.path.join(args.plot, 'soil_fit.png'))}")
     if not args.output:
         return 0

@@ -52,6 +52,7 @@ FILL_EXPONENTS = (4.0, 8.0, 16.0)
 #: rake offsets [deg] the profile tries first
 RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0)
 FILL_MAX = 0.95                       # the fill relief's upper bound
+MIN_SAMPLES = 20                      # per soil type, to fit its three strengths
 
 
 def soil_type(log) -> str | None:
@@ -247,6 +248,12 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     masks = masks or {}
     ms = [masks.get(s, E.default_mask(geoms[s])) for s in names]
     gs = [geoms[s] for s in names]
+    for s, g, m in zip(names, gs, ms):
+        n = int(np.count_nonzero(np.asarray(m, bool) & np.isfinite(g.fx) & np.isfinite(g.fz)
+                                 & np.isfinite(g.moment)))
+        if n < MIN_SAMPLES:
+            raise ValueError(f"soil {s!r}: {n} samples with the tip in the soil and moving "
+                             f"(at least {MIN_SAMPLES} needed): are these digs?")
     workers = workers or os.cpu_count() or 1
     results = {}
 

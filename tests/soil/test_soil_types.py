@@ -93,6 +93,12 @@ def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
     assert plain_rms > 1.2 * fit.rms
 
 
+def test_a_log_that_never_digs_is_refused(machine):
+    free = read_log(DIGS / "boom_updown.csv")
+    with pytest.raises(ValueError, match="soil 'sandy loam': 0 samples .* are these digs"):
+        T.fit_fee_soils(T.geometries_by_soil(machine, [free]), workers=1)
+
+
 def test_the_profile_in_processes_changes_nothing(machine, logs):
     g = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 3)}
     kw = dict(grid=(10.0, 20.0), exponents=(8.0,), refine=2.5)
@@ -201,6 +207,12 @@ def test_soil_on_the_command_line(tmp_path):
     for key, value in ref.component_values("sandy loam").items():
         assert got[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
     assert got["fill_relief"] > 0.3 and got["critical_depth"] == 0.0
+    # a dig without its meta file (no terrain): refused, naming the file and what to add
+    bare = tmp_path / "bare.csv"
+    shutil.copy(DIGS / "dig_1m.csv", bare)
+    p = run(str(bare))
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert "bare.meta.yaml" in p.stderr and "terrain_before_m" in p.stderr
 
 
 TWO_SOILS_YAML = """\
