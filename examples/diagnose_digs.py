@@ -20,7 +20,8 @@ replays in the terrain its meta records).
 ``--soil-types``: the digs' metas name their soil (dig_surface and dig_1m:
 sandy loam; dig_2m: loamy sand, loose, dry). The soil is then fitted by
 type (``hydrasim.soil.soil_types.fit_fee_soils``: a strength per soil type,
-the rake offset and the fill relief shared) on the other two digs, and the
+the rake offset and the fill relief per type, or shared where a type's digs
+never fill the bucket) on the other two digs, and the
 held-out dig gets its own type's strength; when no fit dig is of its type
 it gets the other soil's, and the report says so. The circuit holds one
 ``fee_soil`` per soil type (``hydrasim.soil.soil_types.add_soil``) and each
@@ -196,15 +197,13 @@ def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
     the fit digs, each in its own soil."""
     t0 = time.perf_counter()
     fit, line = soil_by_type(circuit, digs, hold[0])
-    print(f"soil by type on the statics of {' and '.join(fit_names)} ({fit.seconds:.1f} s): "
-          f"rake offset {math.degrees(fit.rake_offset):.1f} deg, fill relief "
-          f"{fit.fill_relief:.3f} +- {fit.fill_relief_std:.3f}, fill exponent "
-          f"{fit.fill_exponent:g}; force RMS {fit.rms / 1e3:.1f} kN")
+    print(f"soil by type on the statics of {' and '.join(fit_names)} ({fit.seconds:.1f} s), the "
+          f"law {'shared' if fit.shared else 'of each type'}; force RMS {fit.rms / 1e3:.1f} kN")
     for name, sf in fit.soils.items():
         v = sf.values
         print(f"  {name}: phi {math.degrees(v[0]):.1f} deg, delta {math.degrees(v[1]):.1f} deg, "
-              f"c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3 (held); {sf.n} samples, "
-              f"force RMS {sf.rms / 1e3:.1f} kN")
+              f"c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3 (held); {fit.law_text(name)}; "
+              f"{sf.n} samples, force RMS {sf.rms / 1e3:.1f} kN")
     print(line + "\n")
     d = diagnose(circuit, fit_logs, hold)
     print(report.text(d))

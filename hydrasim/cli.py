@@ -366,18 +366,19 @@ def cmd_soil(args) -> int:
     deg = math.degrees
     print(f"soil by type on the statics of {', '.join(lg.name for lg in logs)} "
           f"({fit.seconds:.1f} s; docs/soil.md)")
-    print(f"  shared: rake offset {deg(fit.rake_offset):.1f} deg, fill relief "
-          f"{fit.fill_relief:.3f} +- {fit.fill_relief_std:.3f} (the cutting force's share lost "
-          f"with a full bucket), fill exponent {fit.fill_exponent:g}; force RMS "
-          f"{fit.rms / 1e3:.2f} kN")
+    print("  the rake offset and the fill relief (the cutting force's share lost with a full "
+          "bucket): " + ("shared by the soil types (a type's digs never fill the bucket)"
+                         if fit.shared and len(fit.soils) > 1 else "each soil type its own")
+          + f"; force RMS {fit.rms / 1e3:.2f} kN")
     print("  | soil type | digs | phi [deg] | delta [deg] | cohesion [kPa] | density [kg/m^3] "
-          "| samples | force RMS [kN] |")
+          "| rake offset [deg] | fill relief | fill exponent | samples | force RMS [kN] |")
     for name, sf in fit.soils.items():
         v, e = sf.values, sf.std
         print(f"  | {name or '(not named)'} | {', '.join(lg.name for lg in groups[name])} | "
               f"{deg(v[0]):.1f} +- {deg(e[0]):.1f} | {deg(v[1]):.1f} +- {deg(e[1]):.1f} | "
-              f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | {sf.n} | "
-              f"{sf.rms / 1e3:.2f} |")
+              f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | "
+              f"{deg(sf.rake_offset):.1f} | {sf.fill_relief:.3f} +- {sf.fill_relief_std:.3f} | "
+              f"{sf.fill_exponent:g} | {sf.n} | {sf.rms / 1e3:.2f} |")
     if args.plot:
         import os
         os.makedirs(args.plot, exist_ok=True)

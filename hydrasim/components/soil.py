@@ -204,9 +204,9 @@ class FEESoil(Component):
         F <- (1 - k (V_held / capacity)^n) F          (V_held = min(V_s, capacity))
 
     Fitted per soil type on the field digs' statics (hydrasim.soil.soil_types,
-    docs/soil.md "Soil types and the fill relief"): k 0.46, n 16, the force
-    halving over the last fifth of the fill, where the critical depth had
-    stood in for it. What in the soil does it is not established (a full
+    docs/soil.md "Soil types and the fill relief"): k 0.44-0.58, n 8-16, the
+    force halving over the last fifth of the fill, where the critical depth
+    had stood in for it. What in the soil does it is not established (a full
     bucket that takes no more soil, which then spills past the lip rather than
     fails in a wedge, is one reading).
 

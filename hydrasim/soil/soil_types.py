@@ -7,8 +7,8 @@ groups digs by the soil they name and fits, together:
 
 - per soil type ``s``: ``Psi_s = (phi, delta, c)`` (the unit mass ``gamma``
   held: the payload pins it, docs/soil.md);
-- shared by every soil (properties of the bucket and of the law, not of the
-  material): the rake offset (``fee_soil.rake_offset``), and the **fill relief**
+- per soil type too, or shared by every soil where a type's digs cannot tell
+  it: the rake offset (``fee_soil.rake_offset``), and the **fill relief**
   (``fee_soil.fill_relief`` k, ``fill_exponent`` n): the cutting force falls
   as the bucket comes full::
 
@@ -17,6 +17,10 @@ groups digs by the soil they name and fits, together:
   with ``V_held = min(V_s, capacity)``, the carried soil. The model wrench
   is that force along the component's direction plus the carried soil's
   weight (``gamma V_held payload_wrench``, as :mod:`hydrasim.soil.estimate`).
+
+A type whose digs never fill the bucket (a shallow dig) cannot tell its fill
+relief: then the law is shared, fitted on every type's digs together
+(``share="auto"``, :func:`fit_fee_soils`).
 
 Why: with the three field digs fitted per soil the law of the 1 m dig is the
 plain FEE depth law (no critical depth) with the force halving over the last
@@ -53,6 +57,7 @@ FILL_EXPONENTS = (4.0, 8.0, 16.0)
 RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0)
 FILL_MAX = 0.95                       # the fill relief's upper bound
 MIN_SAMPLES = 20                      # per soil type, to fit its three strengths
+FULL = 0.95                           # a bucket this full (of its capacity) tells the fill relief
 
 
 def soil_type(log) -> str | None:
@@ -83,12 +88,18 @@ def fill_factor(held, capacity, relief, exponent):
 
 @dataclass
 class SoilFit:
-    """One soil type's fitted strength: (phi, delta, c, gamma) in SI and
-    standard errors (gamma held: error 0)."""
+    """One soil type's fit: its strength (phi, delta, c, gamma) in SI with
+    standard errors (gamma held: error 0), and the law it was fitted with
+    (shared with the other types or its own, :attr:`SoilsFit.shared`)."""
     values: np.ndarray
     std: np.ndarray
     rms: float                      # residual RMS of its force components [N]
     n: int                          # samples
+    rake_offset: float = 0.0        # [rad]
+    fill_relief: float = 0.0        # k [1]
+    fill_relief_std: float = 0.0
+    fill_exponent: float = 8.0      # n [1]
+    critical_depth: float = 0.0     # [m], held (0: none)
 
     def params(self) -> dict:
         return dict(zip(E.NAMES, self.values))
@@ -96,30 +107,35 @@ class SoilFit:
 
 @dataclass
 class SoilsFit:
-    """Per-soil strengths and the shared law (see the module docstring)."""
+    """Per-soil strengths and laws (see the module docstring): ``shared``, one
+    rake offset and fill relief for every type; else each type its own."""
     soils: dict                     # soil type -> SoilFit
-    rake_offset: float              # [rad]
-    fill_relief: float              # k [1]
-    fill_relief_std: float
-    fill_exponent: float            # n [1]
-    critical_depth: float = 0.0     # [m], held (0: none)
+    shared: bool = True
     rms: float = 0.0                # all soils [N]
     seconds: float = 0.0
     profile: dict = field(default_factory=dict)   # (offset deg, n) -> rms [N]
 
     def component_values(self, soil: str) -> dict:
         """The ``fee_soil`` parameters of soil type ``soil`` (SI)."""
-        v = self.soils[soil].values
+        f = self.soils[soil]
+        v = f.values
         return {"phi": float(v[0]), "delta": float(v[1]), "cohesion": float(v[2]),
-                "density": float(v[3]), "critical_depth": self.critical_depth,
-                "surcharge": 0.0, "rake_offset": self.rake_offset,
-                "fill_relief": self.fill_relief, "fill_exponent": self.fill_exponent}
+                "density": float(v[3]), "critical_depth": f.critical_depth,
+                "surcharge": 0.0, "rake_offset": f.rake_offset,
+                "fill_relief": f.fill_relief, "fill_exponent": f.fill_exponent}
 
     def predict_wrench(self, soil: str, geom, mask=None) -> np.ndarray:
         """Tip wrench (fx, fz [N], moment [N m]) the payload-free statics would
         read on ``geom`` in soil type ``soil``."""
-        return model_wrench(geom, self.soils[soil].values, mask, self.rake_offset,
-                            self.fill_relief, self.fill_exponent, self.critical_depth)
+        f = self.soils[soil]
+        return model_wrench(geom, f.values, mask, f.rake_offset, f.fill_relief,
+                            f.fill_exponent, f.critical_depth)
+
+    def law_text(self, soil: str) -> str:
+        f = self.soils[soil]
+        return (f"rake offset {math.degrees(f.rake_offset):.1f} deg, fill relief "
+                f"{f.fill_relief:.3f} +- {f.fill_relief_std:.3f}, fill exponent "
+                f"{f.fill_exponent:g}")
 
 
 def _prepared(geom, mask, offset, critical_depth):
@@ -224,20 +240,43 @@ def _fit_at(job):
     return offset, exponent, per, float(k), float(std[-1]), float(np.sqrt(np.mean(allf ** 2)))
 
 
+def fills(geom, mask=None) -> bool:
+    """Whether the bucket comes full (``FULL`` of its capacity) on the samples
+    a fit uses: only then can a dig tell its fill relief."""
+    m = E.default_mask(geom) if mask is None else np.asarray(mask, bool)
+    held = np.clip(geom.swept_volume[m], 0.0, geom.capacity)
+    return bool(held.size) and float(held.max()) >= FULL * geom.capacity
+
+
 def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
                   grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
                   critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
-                  workers: int | None = None) -> SoilsFit:
+                  workers: int | None = None, share="auto") -> SoilsFit:
     """Fit the fill relief to digs grouped by soil type (see the module
     docstring). ``geoms``: soil type -> DigGeometry (digs of one type
     concatenated, :meth:`DigGeometry.concat`; each needs its
     ``inclination``); ``masks``: the samples used per type (default
     :func:`hydrasim.soil.estimate.default_mask`); ``gamma`` [kg/m^3] held;
     ``grid`` rake offsets [deg] and ``exponents`` by their profile;
-    ``critical_depth`` [m] held (0: none). The profile's points run in
-    ``workers`` processes (default every core; 1: here; the answer is the
-    same)."""
+    ``critical_depth`` [m] held (0: none). ``share``: True, one rake offset
+    and fill relief for every type; False, each type its own; "auto" (the
+    default): each its own when every type's digs fill the bucket
+    (:func:`fills`), else shared (a type whose bucket never comes full cannot
+    tell its fill relief, and borrows the law the others' digs tell). The
+    profile's points run in ``workers`` processes (default every core; 1:
+    here; the answer is the same)."""
     t0 = time.perf_counter()
+    if share == "auto":
+        share = not all(fills(g, (masks or {}).get(s)) for s, g in geoms.items())
+    if not share and len(geoms) > 1:
+        parts = {s: fit_fee_soils({s: g}, {s: (masks or {})[s]} if s in (masks or {}) else None,
+                                  gamma, grid, exponents, refine, critical_depth, starts, seed,
+                                  workers, share=True) for s, g in geoms.items()}
+        soils = {s: p.soils[s] for s, p in parts.items()}
+        n = sum(f.n for f in soils.values())
+        rms = math.sqrt(sum(f.rms ** 2 * f.n for f in soils.values()) / n)
+        return SoilsFit(soils, False, rms, time.perf_counter() - t0,
+                        {(s,) + k: v for s, p in parts.items() for k, v in p.profile.items()})
     names = list(geoms)
     if not names:
         raise ValueError("no digs to fit the soil on")
@@ -274,7 +313,10 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
             pool.shutdown()
     key = min(results, key=lambda k: results[k][-1])
     offset, n, per, k, k_std, rms = results[key]
-    return SoilsFit(dict(zip(names, per)), offset, k, k_std, n, critical_depth, rms,
+    for f in per:
+        f.rake_offset, f.fill_relief, f.fill_relief_std = offset, k, k_std
+        f.fill_exponent, f.critical_depth = n, critical_depth
+    return SoilsFit(dict(zip(names, per)), bool(share) or len(names) == 1, rms,
                     time.perf_counter() - t0, {kk: v[-1] for kk, v in results.items()})
 
 
@@ -353,11 +395,11 @@ def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
                         transform=ax.get_xaxis_transform(), label="samples fitted")
         ax.set_ylabel("tip force [kN]")
         ax.set_title(f"{name}: {soil}, force RMS {fit.soils[soil].rms / 1e3:.1f} kN "
-                     f"(its type's samples)", fontsize=9)
+                     f"(its type's samples); {fit.law_text(soil)}", fontsize=9)
         ax.legend(fontsize=8, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"soil by type: rake offset {math.degrees(fit.rake_offset):.1f} deg, fill "
-                 f"relief {fit.fill_relief:.2f}, exponent {fit.fill_exponent:g}", fontsize=10)
+    fig.suptitle("soil by type, the law " + ("shared" if fit.shared else "each type's own"),
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

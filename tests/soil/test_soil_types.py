@@ -71,19 +71,31 @@ def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
     the fill relief, fits those wrenches 1.2 times worse or more."""
     digs = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 1),
             "b": _synthetic(from_log(machine, logs["dig_2m"]), SOIL_B, 2)}
-    fit = T.fit_fee_soils(digs, grid=(0.0, 10.0, 20.0), exponents=(4.0, 8.0, 16.0), workers=2)
-    assert fit.rake_offset == pytest.approx(OFFSET, abs=1e-9)
-    assert fit.fill_exponent == EXPONENT
-    assert fit.fill_relief == pytest.approx(RELIEF, rel=0.10)
-    assert abs(fit.fill_relief - RELIEF) < 4 * fit.fill_relief_std + 0.01
+    fit = T.fit_fee_soils(digs, grid=(0.0, 10.0, 20.0), exponents=(4.0, 8.0, 16.0), workers=2,
+                          share=True)
+    assert fit.shared
     for name, true in (("a", SOIL_A), ("b", SOIL_B)):
-        err = np.abs(fit.soils[name].values - true)[:3] / true[:3]
+        f = fit.soils[name]
+        assert f.rake_offset == pytest.approx(OFFSET, abs=1e-9)
+        assert f.fill_exponent == EXPONENT
+        assert f.fill_relief == pytest.approx(RELIEF, rel=0.10)
+        assert abs(f.fill_relief - RELIEF) < 4 * f.fill_relief_std + 0.01
+        err = np.abs(f.values - true)[:3] / true[:3]
         assert err.max() < 0.10, (name, err)
-        assert fit.soils[name].values[3] == 1700.0
+        assert f.values[3] == 1700.0
     # the fitted values as the fee_soil component takes them
     v = fit.component_values("b")
-    assert v["phi"] == fit.soils["b"].values[0] and v["fill_relief"] == fit.fill_relief
+    assert v["phi"] == fit.soils["b"].values[0] and v["fill_relief"] == fit.soils["b"].fill_relief
     assert v["critical_depth"] == 0.0 and v["surcharge"] == 0.0
+    # each its own law: both digs fill their bucket, so "auto" fits each type alone, and
+    # each finds the one bucket's law again
+    own = T.fit_fee_soils(digs, grid=(0.0, 10.0, 20.0), exponents=(8.0,), workers=2)
+    assert not own.shared and all(T.fills(g) for g in digs.values())
+    for name, true in (("a", SOIL_A), ("b", SOIL_B)):
+        f = own.soils[name]
+        assert f.rake_offset == pytest.approx(OFFSET, abs=1e-9)
+        assert f.fill_relief == pytest.approx(RELIEF, rel=0.10)
+        assert (np.abs(f.values - true)[:3] / true[:3]).max() < 0.10
     pooled = T.fit_fee_soils({"ab": type(digs["a"]).concat([digs["a"], digs["b"]])},
                              grid=(0.0, 10.0, 20.0), exponents=(8.0,), workers=2)
     assert pooled.rms > 1.2 * fit.rms
@@ -91,6 +103,17 @@ def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
              for g in digs.values()]
     plain_rms = math.sqrt(sum(p.rms ** 2 * p.n for p in plain) / sum(p.n for p in plain))
     assert plain_rms > 1.2 * fit.rms
+
+
+def test_a_soil_whose_bucket_never_fills_borrows_the_law(machine, logs):
+    """The shallow dig never fills its bucket (0.84 of it): it cannot tell its
+    fill relief, so with another type beside it the law is shared."""
+    shallow = from_log(machine, logs["dig_surface"])
+    deep = from_log(machine, logs["dig_2m"])
+    assert not T.fills(shallow) and T.fills(deep)
+    fit = T.fit_fee_soils({"a": shallow, "b": deep}, grid=(10.0, 20.0), exponents=(8.0,),
+                          workers=2)
+    assert fit.shared and fit.soils["a"].fill_relief == fit.soils["b"].fill_relief > 0.2
 
 
 def test_a_log_that_never_digs_is_refused(machine):
@@ -103,7 +126,8 @@ def test_the_profile_in_processes_changes_nothing(machine, logs):
     g = {"a": _synthetic(from_log(machine, logs["dig_1m"]), SOIL_A, 3)}
     kw = dict(grid=(10.0, 20.0), exponents=(8.0,), refine=2.5)
     one, two = T.fit_fee_soils(g, workers=1, **kw), T.fit_fee_soils(g, workers=2, **kw)
-    assert one.rake_offset == two.rake_offset and one.fill_relief == two.fill_relief
+    a1, a2 = one.soils["a"], two.soils["a"]
+    assert a1.rake_offset == a2.rake_offset and a1.fill_relief == a2.fill_relief
     np.testing.assert_array_equal(one.soils["a"].values, two.soils["a"].values)
 
 
