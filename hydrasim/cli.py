@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import time
 
@@ -334,8 +333,9 @@ def cmd_soil(args) -> int:
     import hydrasim
     from hydrasim.fielddata import read_log
     from hydrasim.result import file_sha256, now_iso
+    from hydrasim.fielddata import meta_path
     from hydrasim.soil import soil_types as ST
-    from hydrasim.soil.dig import Machine
+    from hydrasim.soil.dig import Machine, from_log
     circuit = hydrasim.load_circuit(args.circuit)
     if args.output:
         guard_outputs([args.output], [args.circuit] + list(args.logs))
@@ -344,7 +344,6 @@ def cmd_soil(args) -> int:
         machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
     except ValueError as exc:
         raise HydrasimError(f"{args.circuit}: {exc}") from None
-    from hydrasim.soil.dig import DigGeometry, from_log
     logs = [read_log(p) for p in args.logs]
     groups = ST.group_by_soil(logs)
     per_log = {}
@@ -353,12 +352,11 @@ def cmd_soil(args) -> int:
             per_log[lg.name] = from_log(machine, lg)
         except ValueError as exc:
             raise HydrasimError(Diagnostic(
-                f"{lg.name}: {exc}", Location(re.sub(r"\.csv$", "", str(lg.path)) + ".meta.yaml"),
+                f"{lg.name}: {exc}", Location(meta_path(lg.path)),
                 suggestion="the soil fit needs the terrain the dig started from: "
                 "terrain_before_m: {points_x_z: [[-2.0, 0.0], [14.0, 0.0]]} in the meta file")) \
                 from None
-    geoms = {s: DigGeometry.concat([per_log[lg.name] for lg in group])
-             for s, group in groups.items()}
+    geoms = ST.geometries_by_soil(machine, logs, per_log)
     try:
         fit = ST.fit_fee_soils(geoms, gamma=_si(args.gamma, "kg/m^3", "--gamma"))
     except ValueError as exc:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import time as _time
 from dataclasses import dataclass, field
 
@@ -31,7 +30,7 @@ from numba import njit
 from hydrasim.circuit import Circuit
 from hydrasim.components.sources import Table
 from hydrasim.errors import Diagnostic, HydrasimError, Location, suggest
-from hydrasim.fielddata import Log, phases as log_phases
+from hydrasim.fielddata import Log, meta_path, phases as log_phases
 from hydrasim.result import Result
 
 
@@ -275,7 +274,7 @@ def log_terrain(log: Log) -> tuple[np.ndarray, np.ndarray] | None:
     terrain = (log.meta or {}).get("terrain_before_m")
     if not terrain:
         return None
-    where = Location(re.sub(r"\.csv$", "", log.path or "log") + ".meta.yaml")
+    where = Location(meta_path(log.path or "log"))
     pts = terrain.get("points_x_z") if isinstance(terrain, dict) else None
     try:
         arr = np.array(pts, float)
@@ -323,10 +322,9 @@ def apply_soil(circuit: Circuit, log: Log) -> list[str]:
     every model is named, is an error (the run would dig in no soil). Returns a
     note per soil model changed."""
     from hydrasim.components.base import convert
-    from hydrasim.soil.soil_types import soil_type
+    from hydrasim.soil.soil_types import soil_kind, soil_type
     soils = {n: c for n, c in circuit.components.items() if c.type_name == "fee_soil"}
-    named = {n: c["soil_name"].split(",")[0].strip().lower() for n, c in soils.items()
-             if c["soil_name"].strip()}
+    named = {n: soil_kind(c["soil_name"]) for n, c in soils.items() if soil_kind(c["soil_name"])}
     if not named:
         return []
     want = soil_type(log)
@@ -335,7 +333,7 @@ def apply_soil(circuit: Circuit, log: Log) -> list[str]:
         raise HydrasimError([Diagnostic(
             f"log {log.name} is dug in {want!r} (its meta's soil), but the circuit's soil "
             f"models are for {', '.join(repr(v) for v in named.values())}",
-            Location(re.sub(r"\.csv$", "", str(log.path)) + ".meta.yaml"),
+            Location(meta_path(log.path)),
             "add a fee_soil with that soil_name, or one without a soil_name for any soil")],
             title="no soil for this log")
     notes = []

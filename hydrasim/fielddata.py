@@ -79,6 +79,11 @@ def _si_factor(unit: str) -> tuple[float, float, str]:
     return float(base.magnitude - zero), float(zero), si
 
 
+def meta_path(path) -> str:
+    """The meta file beside a log: ``NAME.csv`` -> ``NAME.meta.yaml``."""
+    return re.sub(r"\.csv$", "", str(path)) + ".meta.yaml"
+
+
 def read_log(path, max_gap: float = 0.1, time_column: str = "time") -> Log:
     """Read and check a field log (see the module docstring)."""
     path = os.fspath(path)
@@ -239,18 +244,18 @@ def read_log(path, max_gap: float = 0.1, time_column: str = "time") -> Log:
         log.columns[names[c]] = y
         log.units[names[c]] = si_units[c]
         log.raw_units[names[c]] = raw_units[c]
-    meta_path = re.sub(r"\.csv$", "", path) + ".meta.yaml"
-    if os.path.exists(meta_path):
+    meta = meta_path(path)
+    if os.path.exists(meta):
         try:
-            with open(meta_path) as f:
+            with open(meta) as f:
                 log.meta = yaml.safe_load(f) or {}
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             raise HydrasimError([Diagnostic(f"meta file is not valid YAML: {exc}",
-                                            Location(meta_path, mark.line + 1 if mark else None))]) from None
+                                            Location(meta, mark.line + 1 if mark else None))]) from None
         if not isinstance(log.meta, dict):
             raise HydrasimError([Diagnostic("meta file must be a YAML mapping",
-                                            Location(meta_path, 1))])
+                                            Location(meta, 1))])
     return log
 
 

@@ -60,14 +60,19 @@ MIN_SAMPLES = 20                      # per soil type, to fit its three strength
 FULL = 0.95                           # a bucket this full (of its capacity) tells the fill relief
 
 
-def soil_type(log) -> str | None:
-    """The soil a log's meta names, by type: the text before the first comma,
-    lower case (``"sandy loam, moist, undisturbed"`` -> ``"sandy loam"``);
-    None when the meta names none."""
-    name = (getattr(log, "meta", None) or {}).get("soil")
-    if not isinstance(name, str) or not name.strip():
-        return None
+def soil_kind(name: str) -> str:
+    """A soil's type from its description: the text before the first comma,
+    lower case (``"sandy loam, moist, undisturbed"`` -> ``"sandy loam"``)."""
     return name.split(",")[0].strip().lower()
+
+
+def soil_type(log) -> str | None:
+    """The soil type a log's meta names (:func:`soil_kind`), or None when it
+    names none."""
+    name = (getattr(log, "meta", None) or {}).get("soil")
+    if not isinstance(name, str) or not soil_kind(name):
+        return None
+    return soil_kind(name)
 
 
 def group_by_soil(logs) -> dict:
@@ -101,8 +106,6 @@ class SoilFit:
     fill_exponent: float = 8.0      # n [1]
     critical_depth: float = 0.0     # [m], held (0: none)
 
-    def params(self) -> dict:
-        return dict(zip(E.NAMES, self.values))
 
 
 @dataclass
@@ -113,7 +116,7 @@ class SoilsFit:
     shared: bool = True
     rms: float = 0.0                # all soils [N]
     seconds: float = 0.0
-    profile: dict = field(default_factory=dict)   # (offset deg, n) -> rms [N]
+    profile: dict = field(default_factory=dict)   # ([soil,] offset deg, n) -> rms [N]
 
     def component_values(self, soil: str) -> dict:
         """The ``fee_soil`` parameters of soil type ``soil`` (SI)."""
@@ -140,10 +143,8 @@ class SoilsFit:
 
 def _prepared(geom, mask, offset, critical_depth):
     g = geom.with_rake_offset(offset)
-    m = np.asarray(mask, bool) & np.isfinite(g.fx) & np.isfinite(g.fz) & np.isfinite(g.moment)
-    d, rho, vs, vq, al, vx, vz, pw = E._geometry(g, m, critical_depth, 0.0)
-    meas = np.column_stack([g.fx[m], g.fz[m], g.moment[m]])
-    return (d, rho, vs, vq, al, vx, vz, pw), meas, g.width, g.capacity
+    geo, meas = E._arrays(g, mask, critical_depth, 0.0)
+    return geo, meas, g.width, g.capacity
 
 
 def _cut_and_pay(geo, width, phi, delta, c, gamma):
@@ -175,7 +176,7 @@ def _fit_at(job):
     weights = np.array([1.0, 1.0, 1.0 / E.MOMENT_ARM])
     scale = max(float(np.median(np.concatenate(
         [np.hypot(p[1][:, 0], p[1][:, 1]) for p in prep]))), 1.0)
-    powers = [np.clip(p[0][2] / p[3], 0.0, 1.0) ** exponent for p in prep]   # (V/cap)^n
+    powers = [1.0 - fill_factor(p[0][2], p[3], 1.0, exponent) for p in prep]   # (V/cap)^n
     sc = E._SCALE[:3]
 
     def unpack(x):
@@ -266,12 +267,13 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     profile's points run in ``workers`` processes (default every core; 1:
     here; the answer is the same)."""
     t0 = time.perf_counter()
+    masks = masks or {}
     if share == "auto":
-        share = not all(fills(g, (masks or {}).get(s)) for s, g in geoms.items())
+        share = not all(fills(g, masks.get(s)) for s, g in geoms.items())
     if not share and len(geoms) > 1:
-        parts = {s: fit_fee_soils({s: g}, {s: (masks or {})[s]} if s in (masks or {}) else None,
-                                  gamma, grid, exponents, refine, critical_depth, starts, seed,
-                                  workers, share=True) for s, g in geoms.items()}
+        parts = {s: fit_fee_soils({s: g}, {s: masks[s]} if s in masks else None, gamma, grid,
+                                  exponents, refine, critical_depth, starts, seed, workers,
+                                  share=True) for s, g in geoms.items()}
         soils = {s: p.soils[s] for s, p in parts.items()}
         n = sum(f.n for f in soils.values())
         rms = math.sqrt(sum(f.rms ** 2 * f.n for f in soils.values()) / n)
@@ -284,12 +286,10 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
         if geoms[s].inclination is None:
             raise ValueError(f"the dig geometry of soil {s!r} has no tooth inclination "
                              "(make it with hydrasim.soil.dig.from_log)")
-    masks = masks or {}
     ms = [masks.get(s, E.default_mask(geoms[s])) for s in names]
     gs = [geoms[s] for s in names]
     for s, g, m in zip(names, gs, ms):
-        n = int(np.count_nonzero(np.asarray(m, bool) & np.isfinite(g.fx) & np.isfinite(g.fz)
-                                 & np.isfinite(g.moment)))
+        n = len(E._arrays(g, m)[1])
         if n < MIN_SAMPLES:
             raise ValueError(f"soil {s!r}: {n} samples with the tip in the soil and moving "
                              f"(at least {MIN_SAMPLES} needed): are these digs?")
@@ -320,11 +320,13 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
                     time.perf_counter() - t0, {kk: v[-1] for kk, v in results.items()})
 
 
-def geometries_by_soil(machine, logs) -> dict:
-    """The dig geometries of ``logs`` (:func:`hydrasim.soil.dig.from_log`),
-    concatenated per :func:`soil_type` (a log naming no soil: ``None``)."""
+def geometries_by_soil(machine, logs, made: dict | None = None) -> dict:
+    """The dig geometries of ``logs`` (:func:`hydrasim.soil.dig.from_log`, or
+    ``made[log.name]`` where given), concatenated per :func:`soil_type` (a log
+    naming no soil: ``None``)."""
     from hydrasim.soil.dig import from_log
-    return {s: DigGeometry.concat([from_log(machine, lg) for lg in group])
+    made = made or {}
+    return {s: DigGeometry.concat([made.get(lg.name) or from_log(machine, lg) for lg in group])
             for s, group in group_by_soil(logs).items()}
 
 
@@ -349,7 +351,7 @@ def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
         raise ValueError(f"{template!r} is a {t.type_name}, not a fee_soil")
     if template_soil is not None:
         t.values["soil_name"] = template_soil
-    if not t["soil_name"].strip():
+    if not soil_kind(t["soil_name"]):
         raise ValueError(f"the soil model {template!r} serves any soil: give it its "
                          "soil_name (template_soil) before adding another")
     new = copy.deepcopy(t)
