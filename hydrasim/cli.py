@@ -307,6 +307,45 @@ def cmd_oil_column(args) -> int:
     return 0
 
 
+def cmd_metering(args) -> int:
+    import os
+
+    import hydrasim
+    from hydrasim.diagnose import metering as ME
+    from hydrasim.fielddata import read_log
+    circuit = hydrasim.load_circuit(args.circuit)
+    logs = [read_log(p) for p in args.logs]
+    min_drop = _si(args.min_drop, "Pa", "--min-drop")
+    against = None
+    if args.replay:
+        print(f"replaying {len(logs)} log(s) through {args.circuit} ...", flush=True)
+        against = ME.replay_logs(circuit, logs, args.workers)
+    m = ME.read_metering(circuit, logs, min_drop=min_drop, against=against)
+    print(f"the open-centre sections' meter-in edges read from {', '.join(lg.name for lg in logs)} "
+          "(docs/metering.md):")
+    print(m.text())
+    what = "the model's replay" if args.replay else "its table"
+
+    def ratio(b):
+        return b.against_model if args.replay else b.ratio
+    full = [(e, b) for e in m.edges for b in e.bins if b.n >= ME.FLAG_SAMPLES
+            and (not args.replay or b.model_n >= ME.FLAG_SAMPLES)]
+    off = [(e, b) for e, b in full if not ME.AGREE[0] <= ratio(b) <= ME.AGREE[1]]
+    if off:
+        print(f"\nbins of {ME.FLAG_SAMPLES} or more samples off {what} by more than "
+              f"{ME.AGREE[0]:.2f}-{ME.AGREE[1]:.2f}:")
+        for e, b in off:
+            print(f"  {e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: {ratio(b):.2f} "
+                  f"of {what}'s area ({b.n} samples)")
+    else:
+        print(f"\nevery bin of {ME.FLAG_SAMPLES} or more samples within {ME.AGREE[0]:.2f}-"
+              f"{ME.AGREE[1]:.2f} of {what} ({len(full)} bins)")
+    if args.plot:
+        os.makedirs(args.plot, exist_ok=True)
+        print(f"wrote {ME.plot(m, os.path.join(args.plot, 'metering.png'))}")
+    return 0
+
+
 def _write_edited(source: str, output: str, changes, header, what: str) -> None:
     """``source``'s text with ``changes`` (key, value, unit) written in and the
     ``header`` comment, to the new file ``output``, once it loads from there."""
@@ -727,6 +766,20 @@ def build_parser() -> argparse.ArgumentParser:
     oc.add_argument("-o", "--output", help="write the circuit with the measured values to "
                     "this new file (default: only report)")
     oc.set_defaults(func=cmd_oil_column)
+    me = sub.add_parser("metering", help="read the open-centre sections' meter-in areas "
+                        "over the spool travel from the logs' pressures and speeds, against "
+                        "the declared tables (no simulation unless --replay)")
+    me.add_argument("circuit", help="circuit YAML with a 'channels:' map")
+    me.add_argument("logs", nargs="+", help="field log CSV(s)")
+    me.add_argument("--min-drop", default="0.5 MPa", help="least pressure drop over the edge "
+                    "for a sample to count (default 0.5 MPa)")
+    me.add_argument("--replay", action="store_true", help="also replay each log through the "
+                    "circuit and read the replay alike: measured over replayed cancels the "
+                    "method's own bias (one simulation per log)")
+    me.add_argument("--workers", type=int, default=None, help="processes for --replay "
+                    "(default: all cores)")
+    me.add_argument("--plot", metavar="DIR", help="folder for metering.png")
+    me.set_defaults(func=cmd_metering)
     so = sub.add_parser("soil", help="fit the soil on digs' statics by soil type (the "
                         "logs' metas): strengths per soil, rake offset and fill relief "
                         "shared (no simulation)")
