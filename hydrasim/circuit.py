@@ -145,7 +145,10 @@ class Circuit:
                 if m in parsed[:k]:
                     raise ValueError(f"port {m[0]}.{m[1]} is listed twice in this connection")
                 if m in seen:
-                    at = f" (line {seen[m].line})" if seen[m].line else ""
+                    was = seen[m]
+                    at = f" ({was.file}:{was.line})" if was.line and was.file and \
+                        was.file != (loc.file if loc else None) else \
+                        f" (line {was.line})" if was.line else ""
                     raise ValueError(f"port {m[0]}.{m[1]} is connected twice: it is already in "
                                      f"an earlier connection{at}; list all ports of one node "
                                      "in one connection")

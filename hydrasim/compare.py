@@ -262,7 +262,7 @@ def apply_initial(circuit: Circuit, log: Log, ref: str) -> None:
     touched = {str(t).rpartition(".")[0] for t in spec}
     for name in sorted(touched):
         c = circuit.component(name)
-        faults = c.validate() + c.bind(base)
+        faults = c.validate() + c.bind(getattr(c, "base_dir", base))
         if faults:
             raise HydrasimError([Diagnostic(f"{name}: {faults[0][1]} (set from the log's first "
                                             "sample by channels.initial)", Location(log.path, 2))])

@@ -97,19 +97,39 @@ def suggest(word: str, choices, n: int = 3) -> str | None:
 
 
 class Collector:
-    """Collects diagnostics so that all faults of a file are reported together."""
+    """Collects diagnostics so that all faults of a file are reported together.
+
+    A circuit that ``extends`` others is read as one document whose lines run
+    on from file to file: ``segments`` (first line - 1, file, its lines) map a
+    line of that document back to its file; ``files`` holds the lines of
+    every file read, for diagnostics that name their file."""
 
     def __init__(self, source_lines: list[str] | None = None, file: str | None = None):
         self.items: list[Diagnostic] = []
         self.lines = source_lines or []
         self.file = file
+        self.segments: list[tuple[int, str | None, list[str]]] = []
+        self.files: dict = {}
+
+    def locate(self, line: int | None, column: int | None = None,
+               file: str | None = None) -> tuple[Location, str | None]:
+        """(Location, the source line) of ``line`` (of ``file``, or of the
+        document the segments make)."""
+        if file is not None and file != self.file:
+            lines = self.files.get(file, [])
+            src = lines[line - 1] if line is not None and 1 <= line <= len(lines) else None
+            return Location(file, line, column), src
+        if line is not None and self.segments:
+            for off, f, lines in self.segments:
+                if off < line <= off + len(lines):
+                    return Location(f, line - off, column), lines[line - off - 1]
+        src = self.lines[line - 1] if line is not None and 1 <= line <= len(self.lines) else None
+        return Location(self.file, line, column), src
 
     def add(self, message: str, line: int | None = None, column: int | None = None,
-            suggestion: str | None = None) -> None:
-        src = None
-        if line is not None and 1 <= line <= len(self.lines):
-            src = self.lines[line - 1]
-        self.items.append(Diagnostic(message, Location(self.file, line, column), suggestion, src))
+            suggestion: str | None = None, file: str | None = None) -> None:
+        loc, src = self.locate(line, column, file)
+        self.items.append(Diagnostic(message, loc, suggestion, src))
 
     def raise_if_any(self, title: str) -> None:
         if self.items:

@@ -494,6 +494,10 @@ def _result(model: Model, ts, ys, yps, stats, st, t_end) -> Result:
     prov = {"hydrasim": hydrasim.__version__, "date": now_iso(), "circuit": circ.source or circ.name}
     if circ.source_lines:
         prov["circuit_sha256"] = hashlib.sha256("".join(circ.source_lines).encode()).hexdigest()
+    files = getattr(circ, "source_files", {})
+    if len(files) > 1:            # a circuit that extends others: each file it was read from
+        prov["extends"] = {f: hashlib.sha256("\n".join(lines).encode()).hexdigest()
+                           for f, lines in files.items() if f != circ.source}
     result = Result(t, units=units, stats=stats, provenance=prov,
                     states=(y, yp, index, lambda: model.observe(t, y, yp)))
     result.model = model            # for audits (hydrasim.energy) and linearisation

@@ -33,15 +33,22 @@ from hydrasim.errors import Collector, Diagnostic, HydrasimError, Location, sugg
 from hydrasim.fluid import Fluid
 from hydrasim.units import UnitError, describe, to_si
 
-TOP_KEYS = ("name", "description", "fluid", "simulation", "components", "connections",
-            "initial", "channels", "calibration", "templates")   # templates: YAML anchors to reuse, ignored
+TOP_KEYS = ("name", "description", "extends", "fluid", "simulation", "components",
+            "connections", "initial", "channels", "calibration",
+            "templates")   # templates: YAML anchors to reuse, ignored
+MAX_EXTENDS = 8            # files in one chain of 'extends'
+#: sections a file that extends another merges key by key into its base's
+MERGED = ("fluid", "simulation", "initial", "calibration")
+CHANNEL_MAPS = ("drive", "compare", "initial", "groups")
 MAX_BYTES = 20 * 1024 * 1024
 
 
 class LDict(dict):
-    """dict that remembers where its keys and values stood."""
+    """dict that remembers where its keys and values stood (and the file it
+    was read from: ``src``)."""
     line: int = 0
     column: int = 0
+    src: str | None = None
 
     def __init__(self, *a, **k):
         super().__init__(*a, **k)
@@ -60,15 +67,19 @@ class LList(list):
 
 
 class _Loader(yaml.SafeLoader):
-    def __init__(self, stream):
+    def __init__(self, stream, offset: int = 0, source: str | None = None):
         super().__init__(stream)
         self.duplicates: list[tuple[str, int, int]] = []
+        self.offset = offset       # lines of the files read before this one (extends)
+        self.source = source
 
 
 def _mapping(loader: _Loader, node):
     loader.flatten_mapping(node)
     d = LDict()
-    d.line, d.column = node.start_mark.line + 1, node.start_mark.column + 1
+    off = loader.offset
+    d.line, d.column = node.start_mark.line + 1 + off, node.start_mark.column + 1
+    d.src = loader.source
     for kn, vn in node.value:
         k = loader.construct_object(kn, deep=True)
         try:
@@ -76,19 +87,21 @@ def _mapping(loader: _Loader, node):
         except TypeError:
             k = str(k)
         if k in d:
-            loader.duplicates.append((str(k), kn.start_mark.line + 1, kn.start_mark.column + 1))
+            loader.duplicates.append((str(k), kn.start_mark.line + 1 + off,
+                                      kn.start_mark.column + 1))
         d[k] = loader.construct_object(vn, deep=True)
-        d.key_pos[k] = (kn.start_mark.line + 1, kn.start_mark.column + 1)
-        d.value_pos[k] = (vn.start_mark.line + 1, vn.start_mark.column + 1)
+        d.key_pos[k] = (kn.start_mark.line + 1 + off, kn.start_mark.column + 1)
+        d.value_pos[k] = (vn.start_mark.line + 1 + off, vn.start_mark.column + 1)
     return d
 
 
 def _sequence(loader: _Loader, node):
     lst = LList()
-    lst.line, lst.column = node.start_mark.line + 1, node.start_mark.column + 1
+    off = loader.offset
+    lst.line, lst.column = node.start_mark.line + 1 + off, node.start_mark.column + 1
     for it in node.value:
         lst.append(loader.construct_object(it, deep=True))
-        lst.item_pos.append((it.start_mark.line + 1, it.start_mark.column + 1))
+        lst.item_pos.append((it.start_mark.line + 1 + off, it.start_mark.column + 1))
     return lst
 
 
@@ -96,9 +109,8 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequence)
 
 
-def load_circuit(path: str) -> Circuit:
-    """Read a circuit YAML file (raises HydrasimError listing every fault)."""
-    path = os.fspath(path)
+def _read_text(path: str) -> str:
+    """A circuit file's text (HydrasimError when it is not one)."""
     try:
         size = os.path.getsize(path)
     except OSError as exc:
@@ -114,11 +126,227 @@ def load_circuit(path: str) -> Circuit:
         raise HydrasimError([Diagnostic("this is a binary file, not a YAML circuit",
                                         Location(path))])
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise HydrasimError([Diagnostic(f"not UTF-8 text (byte {exc.start})",
                                         Location(path))]) from None
-    return loads_circuit(text, path)
+
+
+def load_circuit(path: str) -> Circuit:
+    """Read a circuit YAML file (raises HydrasimError listing every fault)."""
+    path = os.fspath(path)
+    return loads_circuit(_read_text(path), path)
+
+
+def _copy(d):
+    if isinstance(d, LList):
+        out = LList(d)
+        out.item_pos = list(d.item_pos)
+    else:
+        out = LDict(d)
+        out.key_pos, out.value_pos = dict(d.key_pos), dict(d.value_pos)
+        out.src = d.src
+    out.line, out.column = d.line, d.column
+    return out
+
+
+def _put(out: LDict, child: LDict, key, value) -> None:
+    out[key] = value
+    out.key_pos[key] = child.key_pos[key]
+    out.value_pos[key] = child.value_pos[key]
+
+
+def _over(base: LDict, child: LDict) -> LDict:
+    """``base`` with ``child``'s keys set over it."""
+    out = _copy(base)
+    for k, v in child.items():
+        _put(out, child, k, v)
+    return out
+
+
+def _channel_entry(old, spec, first: str):
+    """A channel entry of a file that extends another: a mapping without its
+    ``first`` key (trace / source) sets its options over the base's entry."""
+    if old is None or not isinstance(spec, dict) or first in spec:
+        return spec
+    if isinstance(old, dict):
+        return _over(old, spec)
+    out = _copy(spec)
+    out[first] = old
+    out.key_pos[first] = out.value_pos[first] = (spec.line, spec.column)
+    return out
+
+
+def _merge(base: LDict, child: LDict) -> LDict:
+    """The document of a circuit that ``extends`` ``base`` (docs/yaml-reference.md):
+    ``fluid``, ``simulation``, ``initial``, ``calibration`` merged key by key;
+    ``components`` added, or set over the base's component of the same name
+    (a mapping without another ``type``: its parameters over the base's; with
+    another type: in its place); ``connections`` after the base's;
+    ``channels`` merged per map (``drive``, ``compare``, ``initial``,
+    ``groups``: an entry replaced, or a mapping of options set over the base's
+    entry); anything else replaced."""
+    out = _copy(base)
+    out.line, out.column, out.src = child.line, child.column, child.src
+    removed: set = set()
+    for k, v in child.items():
+        old = base.get(k)
+        if k == "extends":
+            continue
+        if k in MERGED and isinstance(v, dict) and isinstance(old, dict):
+            v = _over(old, v)
+        elif k == "components" and isinstance(v, dict) and isinstance(old, dict):
+            comps = _copy(old)
+            for name, spec in v.items():
+                was = old.get(name)
+                if spec is None and name in comps:      # removed, with its connections
+                    del comps[name]
+                    removed.add(str(name))
+                    continue
+                if isinstance(was, dict) and isinstance(spec, dict) and \
+                        spec.get("type", was.get("type")) == was.get("type"):
+                    spec = _over(was, spec)
+                    spec.src = was.src          # paths read from the file that declares it
+                _put(comps, v, name, spec)
+            v = comps
+        elif k == "connections" and isinstance(v, list) and isinstance(old, list):
+            items = list(old)
+            pos = list(getattr(old, "item_pos", [(None, None)] * len(old)))
+            named = {}                  # a base node by its name, or by its first port
+            for n, it in enumerate(items):
+                ports = it.get("ports") if isinstance(it, dict) else it
+                if isinstance(it, dict) and it.get("node") is not None:
+                    named[str(it["node"])] = n
+                elif isinstance(ports, list) and ports:
+                    named.setdefault(str(ports[0]), n)
+            for it, at in zip(v, getattr(v, "item_pos", [(None, None)] * len(v))):
+                n = named.get(str(it.get("node"))) if isinstance(it, dict) else None
+                if n is not None and isinstance(it.get("ports"), list):
+                    was = items[n]                   # more ports on the base's node
+                    if isinstance(was, dict):
+                        grown = _copy(was)
+                        grown["ports"] = list(was["ports"]) + list(it["ports"])
+                    else:
+                        grown = list(was) + list(it["ports"])
+                    items[n] = grown
+                    continue
+                items.append(it)
+                pos.append(at)
+            joined = LList(items)
+            joined.item_pos = pos
+            joined.line, joined.column = getattr(v, "line", 0), getattr(v, "column", 0)
+            v = joined
+        elif k == "channels" and isinstance(v, dict) and isinstance(old, dict):
+            ch = _copy(old)
+            for sub, sv in v.items():
+                was = old.get(sub)
+                if sv is None:
+                    ch.pop(sub, None)
+                    continue
+                if sub in CHANNEL_MAPS and isinstance(sv, dict) and isinstance(was, dict):
+                    first = {"compare": "trace", "drive": "source"}.get(sub)
+                    merged = _copy(was)
+                    for col, spec in sv.items():
+                        _put(merged, sv, col, _channel_entry(was.get(col), spec, first)
+                             if first else spec)
+                    sv = merged
+                _put(ch, v, sub, sv)
+            v = ch
+        if v is None and k in ("channels", "initial", "calibration"):
+            out.pop(k, None)
+            continue
+        _put(out, child, k, v)
+    if removed:
+        _drop(out, removed)
+    return out
+
+
+def _drop(doc: LDict, removed: set) -> None:
+    """Take the ports of the ``removed`` components out of ``doc``'s
+    connections (a connection left with fewer than two goes), and their
+    ``initial`` entries."""
+    def keep(ref):
+        return str(ref).partition(".")[0] not in removed
+    conns = doc.get("connections")
+    if isinstance(conns, list):
+        kept = LList()
+        kept.line, kept.column = getattr(conns, "line", 0), getattr(conns, "column", 0)
+        pos = getattr(conns, "item_pos", [(None, None)] * len(conns))
+        for item, at in zip(conns, pos):
+            if isinstance(item, dict) and isinstance(item.get("ports"), list):
+                ports = [r for r in item["ports"] if keep(r)]
+                if len(ports) >= 2:
+                    item = _copy(item)
+                    item["ports"] = ports
+                else:
+                    continue
+            elif isinstance(item, list):
+                ports = [r for r in item if keep(r)]
+                if len(ports) < 2:
+                    continue
+                if len(ports) < len(item):
+                    item = ports
+            kept.append(item)
+            kept.item_pos.append(at)
+        doc["connections"] = kept
+    init = doc.get("initial")
+    if isinstance(init, dict):
+        for ref in [r for r in init if not keep(r)]:
+            del init[ref]
+
+
+def _extend(doc: LDict, source, errs: Collector, offset: int, chain: list) -> LDict:
+    """``doc`` merged over the circuit file it ``extends`` (recursively); each
+    file read is added to ``errs.segments`` with its lines numbered on from
+    ``offset``."""
+    if "extends" not in doc:
+        return doc
+    ln, col = doc.value_pos["extends"]
+    ref = doc["extends"]
+    hint = "e.g. extends: excavator_20t.yaml (a path from this file's folder)"
+    if not isinstance(ref, str) or not ref.strip():
+        errs.add("'extends' names the circuit file this one builds on", ln, col, hint)
+        return doc
+    here = os.path.dirname(os.path.abspath(source)) if source else os.getcwd()
+    path = os.path.normpath(os.path.join(here, ref))
+    seen = [os.path.abspath(c) for c in chain if c]
+    if path in seen:
+        errs.add(f"'extends: {ref}' goes round in a circle: "
+                 f"{' -> '.join(os.path.basename(c) for c in seen + [path])}", ln, col,
+                 "a circuit cannot build on itself")
+        return doc
+    if len(chain) >= MAX_EXTENDS:
+        errs.add(f"'extends' chains more than {MAX_EXTENDS} files", ln, col)
+        return doc
+    try:
+        text = _read_text(path)
+    except HydrasimError as exc:
+        errs.add(f"'extends: {ref}': {exc.diagnostics[0].message} ({path})", ln, col,
+                 "the path is read from the folder of the file that names it")
+        return doc
+    lines = text.splitlines()
+    errs.segments.append((offset, path, lines))
+    errs.files[path] = lines
+    loader = _Loader(text, offset, path)
+    try:
+        base = loader.get_single_data()
+    except yaml.YAMLError:
+        try:
+            loads_circuit(text, path)            # its own report, in its own file
+        except HydrasimError as exc:
+            errs.items.extend(exc.diagnostics)
+        return doc
+    finally:
+        loader.dispose()
+    for key, kl, kc in loader.duplicates:
+        errs.add(f"duplicate key {key!r}: the later value would silently replace the earlier",
+                 kl, kc, "give every key once (component names must be unique)")
+    if not isinstance(base, dict):
+        errs.add(f"'extends: {ref}': {path} is not a circuit (its top level is not a mapping)",
+                 ln, col)
+        return doc
+    base = _extend(base, path, errs, offset + len(lines), chain + [path])
+    return _merge(base, doc)
 
 
 def loads_circuit(text: str, source: str | None = None) -> Circuit:
@@ -129,7 +357,7 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
         errs.add("the circuit file is empty", 1, None,
                  "a circuit needs at least 'components:' and 'connections:'")
         errs.raise_if_any("cannot load circuit")
-    loader = _Loader(text)
+    loader = _Loader(text, 0, source)
     try:
         doc = loader.get_single_data()
     except yaml.MarkedYAMLError as exc:
@@ -163,6 +391,10 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
                  f"{kind}", 1, 1)
         errs.raise_if_any("cannot load circuit")
 
+    errs.segments = [(0, source, lines)]
+    errs.files = {source: lines}
+    doc = _extend(doc, source, errs, len(lines), [source])
+    errs.raise_if_any(f"cannot load circuit {source or ''}".strip())
     for k in doc:
         if k not in TOP_KEYS:
             ln, col = doc.key_pos[k]
@@ -173,6 +405,7 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
     settings.max_steps = int(settings.max_steps) if np.isfinite(settings.max_steps) else 1
     circuit = Circuit(str(doc.get("name", os.path.basename(source or "circuit"))), fluid,
                       settings, source, [ln + "\n" for ln in lines])
+    circuit.source_files = dict(errs.files)
 
     comps = doc.get("components")
     if not isinstance(comps, dict) or not comps:
@@ -203,7 +436,8 @@ def loads_circuit(text: str, source: str | None = None) -> Circuit:
                      "write e.g. [pump.outlet, valve.P]")
             continue
         try:
-            circuit.connect(*[str(r) for r in item], node=node, location=Location(source, line, col))
+            circuit.connect(*[str(r) for r in item], node=node,
+                            location=errs.locate(line, col)[0])
         except ValueError as exc:
             errs.add(str(exc), line, col)
 
@@ -306,7 +540,9 @@ def _add_component(circuit: Circuit, name, spec, comps: LDict, errs: Collector) 
     comp.raw = dict(values)
     faults = comp.set_values(values)
     if not faults:
-        base = os.path.dirname(os.path.abspath(circuit.source)) if circuit.source else None
+        src = getattr(spec, "src", None) or circuit.source
+        base = os.path.dirname(os.path.abspath(src)) if src else None
+        comp.base_dir = base          # files it names are read from the file that declares it
         faults = comp.bind(base)
     for key, msg in faults:
         kl, kc = spec.key_pos.get(key, (line, col))
@@ -319,8 +555,8 @@ def _add_component(circuit: Circuit, name, spec, comps: LDict, errs: Collector) 
             hint = f"add e.g. '{key}: <{describe(p.unit)}>' to {name!r}"
         errs.add(f"{typ} {name!r}: {msg}", kl, kc, hint)
     if not faults:
-        circuit.add(comp, Location(circuit.source, line, col))
+        circuit.add(comp, errs.locate(line, col)[0])
     else:
         # keep a placeholder so connections to it do not add follow-on errors
         circuit.graph.add_node(comp.name, component=comp)
-        circuit.locations[comp.name] = Location(circuit.source, line, col)
+        circuit.locations[comp.name] = errs.locate(line, col)[0]

@@ -95,12 +95,13 @@ def _loc(circuit: Circuit, comp: str) -> Location:
 def assemble(circuit: Circuit) -> Model:
     """Build the DAE; every fault of the circuit is reported together."""
     errs = Collector(circuit.source_lines, circuit.source)
+    errs.files = getattr(circuit, "source_files", {})
     comps = circuit.components
     fluid = circuit.fluid
 
     def add(msg, comp=None, suggestion=None):
         loc = _loc(circuit, comp) if comp else Location(circuit.source)
-        errs.add(msg, loc.line, loc.column, suggestion)
+        errs.add(msg, loc.line, loc.column, suggestion, loc.file)
 
     # values set through the API after loading are checked here too, and a
     # component whose own states depend on its parameters sets them now

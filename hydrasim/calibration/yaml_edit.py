@@ -37,6 +37,15 @@ def _channel_edits(text, root, owner: str, items: list[tuple[str, str]]):
     _, ch = _find(root, "channels")
     node = _find(ch, sub)[1] if isinstance(ch, yaml.MappingNode) else None
     entry = _find(node, col)[1] if isinstance(node, yaml.MappingNode) else None
+    if entry is None and _extends(root):
+        # the channel is the base's: its options go in as an override of that entry
+        line = f"{col}: {{{', '.join(f'{k}: {v}' for k, v in items)}}}"
+        if not isinstance(ch, yaml.MappingNode):
+            return [_append_section(text, root, "channels", f"  {sub}:\n    {line}\n")]
+        if not isinstance(node, yaml.MappingNode):
+            return [_into_mapping(text, ch, "channels", sub, "{" + line + "}")]
+        return [_into_mapping(text, node, f"channels.{sub}", col,
+                              "{" + ", ".join(f"{k}: {v}" for k, v in items) + "}")]
     if entry is None:
         raise HydrasimError(f"cannot place {owner}: no channels.{sub}.{col} in the file")
     if isinstance(entry, yaml.ScalarNode):
@@ -60,9 +69,38 @@ def _into_mapping(text, node, owner, name, new):
         return (close, close, f", {name}: {new}")
     last_k, last_v = node.value[-1]
     indent = " " * last_k.start_mark.column
-    eol = text.find("\n", last_v.end_mark.index)
+    end = last_v.end_mark.index
+    if end > 0 and text[end - 1] == "\n":      # a block collection ends at the next line
+        return (end, end, f"{indent}{name}: {new}\n")
+    eol = text.find("\n", end)
     eol = len(text) if eol < 0 else eol
     return (eol, eol, f"\n{indent}{name}: {new}")
+
+
+def _extends(root) -> bool:
+    return _find(root, "extends")[1] is not None
+
+
+def _append_section(text, root, section, body: str):
+    """(start, end, replacement) adding ``body`` (lines indented under it) to the
+    top-level mapping ``section``, which is made at the end of the file when
+    it is not there (a file that extends another sets only what it changes)."""
+    _, sec = _find(root, section)
+    if sec is None:
+        end = len(text)
+        pre = "" if text.endswith("\n") or not text else "\n"
+        return (end, end, f"{pre}{section}:\n{body}")
+    if not isinstance(sec, yaml.MappingNode) or sec.flow_style or not sec.value:
+        raise HydrasimError(f"cannot add to '{section}' in the file: write it as a block mapping")
+    last_k, last_v = sec.value[-1]
+    indent = " " * last_k.start_mark.column
+    lines = "\n".join(indent + ln[2:] for ln in body.rstrip("\n").split("\n"))
+    end = last_v.end_mark.index
+    if end > 0 and text[end - 1] == "\n":      # a block collection ends at the next line
+        return (end, end, lines + "\n")
+    eol = text.find("\n", end)
+    eol = len(text) if eol < 0 else eol
+    return (eol, eol, "\n" + lines)
 
 
 def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: str):
@@ -79,6 +117,15 @@ def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: st
     return _into_mapping(text, node, owner, name, new)
 
 
+def _inherited(root, owner: str) -> bool:
+    """Whether ``owner`` is a component this file does not declare but the
+    circuit it extends does (its change then goes in as an override)."""
+    if owner == "fluid" or not _extends(root):
+        return False
+    _, sec = _find(root, "components")
+    return not isinstance(sec, yaml.MappingNode) or _find(sec, owner)[1] is None
+
+
 def calibrated_text(text: str, values: list[tuple[str, float, str]], header: list[str]) -> str:
     """``text`` with each (key 'owner.name', value [SI], unit) written in and
     the ``header`` lines prepended as comments."""
@@ -90,12 +137,19 @@ def calibrated_text(text: str, values: list[tuple[str, float, str]], header: lis
         raise HydrasimError("cannot edit the circuit file: the top level is not a mapping")
     edits = []
     channel: dict[str, list] = {}
+    inherited: dict[str, list] = {}
     for key, value, unit in values:
         owner, _, name = key.rpartition(".")
         if owner.startswith(("drive:", "channel:")):
             channel.setdefault(owner, []).append((name, _fmt(value, unit)))
+        elif _inherited(root, owner):
+            inherited.setdefault(owner, []).append((name, _fmt(value, unit)))
         else:
             edits.append(_edits_for(text, root, owner, name, _fmt(value, unit)))
+    if inherited:          # overrides of the base's components, one entry each
+        body = "".join(f"  {owner}: {{{', '.join(f'{k}: {v}' for k, v in items)}}}\n"
+                       for owner, items in inherited.items())
+        edits.append(_append_section(text, root, "components", body))
     for owner, items in channel.items():
         edits += _channel_edits(text, root, owner, items)
     for start, end, new in sorted(edits, key=lambda e: e[0], reverse=True):

@@ -21,6 +21,8 @@ def site(tmp_path):
     shutil.copy(ROOT / "linkage" / "excavator_20t.yaml", tmp_path / "linkage" / "excavator_20t.yaml")
     src = tmp_path / "circuits" / "dig.yaml"
     shutil.copy(ROOT / "circuits" / "excavator_20t_autodig.yaml", src)
+    for base in ("excavator_20t_soil.yaml", "excavator_20t.yaml"):     # the files it extends
+        shutil.copy(ROOT / "circuits" / base, tmp_path / "circuits" / base)
     return tmp_path, src
 
 

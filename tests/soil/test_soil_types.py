@@ -207,6 +207,7 @@ def test_soil_on_the_command_line(tmp_path):
     shutil.copytree(ROOT / "linkage", tmp_path / "linkage")
     circuit = tmp_path / "circuits" / "soil.yaml"
     shutil.copy(ROOT / "circuits" / "excavator_20t_soil.yaml", circuit)
+    shutil.copy(ROOT / "circuits" / "excavator_20t.yaml", tmp_path / "circuits")  # its base
     before = circuit.read_bytes()
 
     def run(*args):
@@ -285,8 +286,7 @@ def test_two_soils_declared_in_yaml_dig_as_add_soil_builds_them(two_soils, logs)
     assert old in text
     text = text.replace(old, TWO_SOILS_WIRING).replace(
         "    type: fee_soil\n", "    type: fee_soil\n    soil_name: sandy loam\n").replace(
-        "  boom_cmd: {type: constant, value: 0}\n", TWO_SOILS_YAML +
-        "  boom_cmd: {type: constant, value: 0}\n")
+        "\nconnections:\n", "\n" + TWO_SOILS_YAML + "connections:\n", 1)
     c = hydrasim.loads_circuit(text, str(path))
     r = compare.compare(c, logs["dig_2m"]).result
     ref = compare.compare(two_soils[0], logs["dig_2m"]).result
@@ -310,3 +310,4 @@ def test_an_unnamed_soil_serves_the_soils_no_model_is_for(logs):
     unnamed.meta = {k: v for k, v in unnamed.meta.items() if k != "soil"}
     compare.apply_soil(c, unnamed)
     assert (c.component("soil")["present"], c.component("other")["present"]) == (1.0, 1.0)
+
