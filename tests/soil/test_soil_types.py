@@ -311,3 +311,23 @@ def test_an_unnamed_soil_serves_the_soils_no_model_is_for(logs):
     compare.apply_soil(c, unnamed)
     assert (c.component("soil")["present"], c.component("other")["present"]) == (1.0, 1.0)
 
+
+def test_the_two_soil_circuit_replays_dig_2m_in_its_sand_better_than_the_pooled_soil(logs):
+    """circuits/excavator_20t_two_soils.yaml (the soil circuit extended: a
+    fee_soil per soil type, fitted by type on the three digs): dig_2m runs in
+    the loamy sand only, and every arm and bucket pressure replays closer
+    than with the pooled soil (2026-12-18, datasheet hydraulics: NRMSE
+    5.8 / 9.8 / 7.9 / 7.8 -> 4.0 / 7.9 / 6.1 / 3.9 %)."""
+    goal = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod")
+    two = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_two_soils.yaml")
+    pooled = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    assert {n for n, c in two.components.items() if c.type_name == "fee_soil"} == \
+        {"sandy_loam", "loamy_sand"}
+    a = compare.compare(two, logs["dig_2m"])
+    b = compare.compare(pooled, logs["dig_2m"])
+    assert two.component("sandy_loam")["present"] == 0.0
+    assert two.component("loamy_sand")["present"] == 1.0
+    err = {m.channel: m.nrmse for m in a.metrics if m.phase == "all"}
+    ref = {m.channel: m.nrmse for m in b.metrics if m.phase == "all"}
+    for ch in goal:
+        assert err[ch] < 0.85 * ref[ch], (ch, err[ch], ref[ch])

@@ -1,0 +1,62 @@
+# The FG-200 20 t excavator in the two soils of the field digs: the soil circuit
+# (excavator_20t_soil.yaml, extended here) with its one soil, pooled over the
+# three digs, replaced by a soil model per soil type, each fitted on the digs of
+# its type by `hydrasim soil` (hydrasim.soil.soil_types.fit_fee_soils, the unit
+# mass held at 1700 kg/m^3; docs/soil.md "Soil types and the fill relief"):
+# dig_surface and dig_1m are in sandy loam, dig_2m in loamy sand (their metas).
+# A log replays in the soil its meta names (the other model absent); a log that
+# names no soil meets both as declared. Force RMS against the digs' statics
+# 6.10 kN (sandy loam, 975 samples) and 7.13 kN (loamy sand, 710), against the
+# pooled soil's 10.4 kN.
+extends: excavator_20t_soil.yaml
+name: FG-200 20 t excavator in sandy loam and loamy sand
+components:
+  soil: null                    # the pooled soil, with its eight connections
+  sandy_loam:
+    type: fee_soil
+    soil_name: sandy loam
+    phi: 23.84 deg              # +- 0.53
+    delta: 22.98 deg            # +- 0.20
+    cohesion: 6.14 kPa          # +- 0.26
+    density: 1700 kg/m^3        # held
+    surcharge: 0
+    rake_offset: 42.5 deg       # the offset grid's edge (docs/soil.md)
+    fill_relief: 0.570          # +- 0.006
+    fill_exponent: 8
+    width: 1.1 m
+    capacity: 1.0 m^3
+    terrain_x: [-2, 14]
+    terrain_z: [0, 0]
+  loamy_sand:
+    type: fee_soil
+    soil_name: loamy sand
+    phi: 22.30 deg              # +- 0.52
+    delta: 18.58 deg            # +- 0.22
+    cohesion: 0 kPa             # the dry loose sand is cohesionless
+    density: 1700 kg/m^3        # held
+    surcharge: 0
+    rake_offset: 10 deg
+    fill_relief: 0.444          # +- 0.006
+    fill_exponent: 8
+    width: 1.1 m
+    capacity: 1.0 m^3
+    terrain_x: [-2, 14]
+    terrain_z: [0, 0]
+  tip_fx: {type: sum}           # the soils' forces and payloads, summed into the linkage
+  tip_fz: {type: sum}
+  payload: {type: sum}
+connections:
+  - [att.tip_x, sandy_loam.tip_x, loamy_sand.tip_x]
+  - [att.tip_z, sandy_loam.tip_z, loamy_sand.tip_z]
+  - [att.tip_vx, sandy_loam.tip_vx, loamy_sand.tip_vx]
+  - [att.tip_vz, sandy_loam.tip_vz, loamy_sand.tip_vz]
+  - [att.bucket_abs, sandy_loam.bucket_abs, loamy_sand.bucket_abs]
+  - [sandy_loam.fx, tip_fx.in1]
+  - [loamy_sand.fx, tip_fx.in2]
+  - [tip_fx.out, att.tip_fx]
+  - [sandy_loam.fz, tip_fz.in1]
+  - [loamy_sand.fz, tip_fz.in2]
+  - [tip_fz.out, att.tip_fz]
+  - [sandy_loam.payload, payload.in1]
+  - [loamy_sand.payload, payload.in2]
+  - [payload.out, att.payload]
