@@ -189,6 +189,7 @@ def _merge(base: LDict, child: LDict) -> LDict:
     out = _copy(base)
     out.line, out.column, out.src = child.line, child.column, child.src
     removed: set = set()
+    unknown: list = []           # (name, removal?, position): base components that are not
     for k, v in child.items():
         old = base.get(k)
         if k == "extends":
@@ -202,6 +203,9 @@ def _merge(base: LDict, child: LDict) -> LDict:
                 if spec is None and name in comps:      # removed, with its connections
                     del comps[name]
                     removed.add(str(name))
+                    continue
+                if was is None and (spec is None or isinstance(spec, dict) and "type" not in spec):
+                    unknown.append((str(name), spec is None, v.key_pos[name]))
                     continue
                 if isinstance(was, dict) and isinstance(spec, dict) and \
                         spec.get("type", was.get("type")) == was.get("type"):
@@ -258,6 +262,8 @@ def _merge(base: LDict, child: LDict) -> LDict:
         _put(out, child, k, v)
     if removed:
         _drop(out, removed)
+    if unknown:
+        out.unknown_overrides = (unknown, list((base.get("components") or {}).keys()))
     return out
 
 
@@ -346,7 +352,15 @@ def _extend(doc: LDict, source, errs: Collector, offset: int, chain: list) -> LD
                  ln, col)
         return doc
     base = _extend(base, path, errs, offset + len(lines), chain + [path])
-    return _merge(base, doc)
+    merged = _merge(base, doc)
+    wrong, names = getattr(merged, "unknown_overrides", ([], []))
+    for name, removal, (kl, kc) in wrong:
+        what = (f"'{name}: null' removes a component of the circuit it extends"
+                if removal else f"'{name}' has no 'type': it would set parameters of a "
+                "component of the circuit it extends")
+        errs.add(f"{what}, and {os.path.basename(path)} has no component {name!r}", kl, kc,
+                 suggest(name, names) or "give a new component its 'type'")
+    return merged
 
 
 def loads_circuit(text: str, source: str | None = None) -> Circuit:

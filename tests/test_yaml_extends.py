@@ -146,3 +146,16 @@ def test_a_calibrated_copy_of_an_extending_file_sets_over_the_base(tmp_path):
     assert lag["arm_cyl.p_cap"] == pytest.approx(0.0046) and lag["arm_cyl.p_rod"] == 0.0
     assert new.count("boom_cyl:") == 1
     assert src.splitlines()[0] in new
+
+
+def test_an_override_or_removal_of_a_component_the_base_lacks_names_the_close_ones(tmp_path):
+    p = write(tmp_path / "typo.yaml", f"""extends: {CIRCUITS / 'excavator_20t.yaml'}
+components:
+  boom_cy: {{coulomb_friction: 2 kN}}
+  bucket_cmdd: null
+""")
+    with pytest.raises(HydrasimError) as e:
+        hydrasim.load_circuit(p)
+    text = str(e.value)
+    assert "typo.yaml:3:3: 'boom_cy' has no 'type'" in text and "boom_cyl" in text
+    assert "typo.yaml:4:3: 'bucket_cmdd: null' removes" in text and "bucket_cmd" in text
