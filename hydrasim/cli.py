@@ -25,7 +25,7 @@ import sys
 import time
 
 from hydrasim.errors import Diagnostic, HydrasimError, Interrupted, Location, SolverError
-from hydrasim.result import guard_outputs
+from hydrasim.result import guard_folder, guard_outputs
 
 
 def _progress_printer(stream=sys.stderr):
@@ -171,6 +171,7 @@ def cmd_calibrate(args) -> int:
     stem, _ = os.path.splitext(args.circuit)
     out = args.output or f"{stem}.calibrated.yaml"      # beside the circuit: relative paths hold
     guard_outputs([out], [args.circuit] + list(args.logs) + list(args.holdout or []))
+    guard_folder(out)
     params = fit_params(circuit, specs)
     with open(args.circuit, encoding="utf-8") as f:
         text = f.read()
@@ -287,6 +288,7 @@ def cmd_oil_column(args) -> int:
     circuit = hydrasim.load_circuit(args.circuit)
     if args.output:
         guard_outputs([args.output], [args.circuit] + list(args.logs))
+        guard_folder(args.output)
     logs = [read_log(p) for p in args.logs]
     oc = OC.measure(circuit, logs, settle=_si(args.settle, "s", "--settle"))
     print(oc.text())
@@ -378,6 +380,7 @@ def cmd_soil(args) -> int:
     circuit = hydrasim.load_circuit(args.circuit)
     if args.output:
         guard_outputs([args.output], [args.circuit] + list(args.logs))
+        guard_folder(args.output)
     soils = [n for n, c in circuit.components.items() if c.type_name == "fee_soil"]
     try:
         machine = dataclasses.replace(Machine.from_circuit(circuit), rake_offset=0.0)
@@ -423,12 +426,27 @@ def cmd_soil(args) -> int:
         print(f"wrote {ST.plot_fit(fit, digs, os.path.join(args.plot, 'soil_fit.png'))}")
     if not args.output:
         return 0
+    header = [f"soil fitted by hydrasim {hydrasim.__version__} on {now_iso()} from "
+              f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
+              "on the statics of: " + ", ".join(args.logs)]
     if len(fit.soils) > 1:
-        raise HydrasimError(Diagnostic(
-            f"nothing written to {args.output}: the logs are in {len(fit.soils)} soils "
-            f"({', '.join(repr(n) for n in fit.soils)}) and a fee_soil holds one",
-            suggestion="pass the digs of one soil, or declare a fee_soil per soil type with "
-            "its soil_name (docs/soil.md, 'Several soils in one circuit')"))
+        # digs of several soils: a variant of the circuit with a soil model per type
+        from hydrasim.result import atomic_write
+        try:
+            text = ST.variant_text(circuit, args.circuit, fit, args.output, header + [
+                f"{len(fit.soils)} soil types: a fee_soil each, every log in the one its "
+                "meta names (docs/soil.md)"])
+        except ValueError as exc:
+            raise HydrasimError(f"nothing written to {args.output}: {exc}") from None
+        try:
+            hydrasim.loads_circuit(text, args.output)
+        except HydrasimError as exc:
+            raise HydrasimError(f"nothing written: the circuit of the soils by type could not "
+                                f"be loaded from {args.output}:\n{exc}") from None
+        atomic_write(args.output, text)
+        print(f"\nwrote {args.output}: {args.circuit} extended with a fee_soil per soil type "
+              f"({', '.join(fit.soils)}); {args.circuit} is unchanged")
+        return 0
     if len(soils) != 1:
         raise HydrasimError(f"nothing written to {args.output}: {args.circuit} has "
                             f"{len(soils)} fee_soil models; the fit is for one")
@@ -439,9 +457,6 @@ def cmd_soil(args) -> int:
         unit = units.get(key, circuit.component(name).param(key).unit)
         shown = deg(value) if unit == "deg" else value
         changes.append((f"{name}.{key}", shown, unit))
-    header = [f"soil fitted by hydrasim {hydrasim.__version__} on {now_iso()} from "
-              f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
-              "on the statics of: " + ", ".join(args.logs)]
     _write_edited(args.circuit, args.output, changes, header, "fitted")
     return 0
 

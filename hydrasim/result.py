@@ -129,6 +129,16 @@ def guard_outputs(outputs, inputs) -> None:
                                     "give another output name (-o)")
 
 
+def guard_folder(path) -> None:
+    """Refuse an output file whose folder does not exist (before the work, not
+    after it)."""
+    from hydrasim.errors import HydrasimError
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise HydrasimError(f"cannot write {path}: the folder {folder} does not exist "
+                            "(make it first, or give -o a path in an existing folder)")
+
+
 def file_sha256(path, n: int = 16) -> str:
     """The first n hex digits of a file's SHA-256 (provenance), or '-'."""
     try:

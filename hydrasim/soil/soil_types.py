@@ -378,6 +378,107 @@ def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
     return new
 
 
+#: how a fitted soil's parameters are written (unit, and a factor from SI)
+_WRITTEN = {"phi": ("deg", 180 / math.pi), "delta": ("deg", 180 / math.pi),
+            "rake_offset": ("deg", 180 / math.pi), "cohesion": ("kPa", 1e-3),
+            "density": ("kg/m^3", 1.0), "critical_depth": ("m", 1.0), "surcharge": ("", 1.0),
+            "fill_relief": ("", 1.0), "fill_exponent": ("", 1.0)}
+
+
+def _plain(v):
+    """A loaded YAML value as plain Python (for writing it again)."""
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _flow(v) -> str:
+    import yaml
+    return yaml.safe_dump(_plain(v), default_flow_style=True, width=10 ** 6).strip() \
+        .removesuffix("...").strip()
+
+
+def variant_text(circuit, circuit_path: str, fit: SoilsFit, output: str,
+                 header: list[str]) -> str:
+    """A circuit file (text) for digs of several soils: ``circuit_path``
+    extended (``extends:``, relative to ``output``'s folder) with its one
+    ``fee_soil`` replaced by one per soil type of ``fit`` (its other
+    parameters as the user wrote them, the fitted ones set, each named by its
+    ``soil_name``), their ``fx``, ``fz`` and ``payload`` summed where the
+    template's went and their inputs read where its did (its other outputs
+    from the first). Each log then replays in the soil its meta names."""
+    import os
+    import re
+    soils = [n for n, c in circuit.components.items() if c.type_name == "fee_soil"]
+    if len(soils) != 1:
+        raise ValueError(f"the circuit has {len(soils)} fee_soil models; one is needed as the "
+                         "template of the soils by type")
+    tname = soils[0]
+    tmpl = circuit.component(tname)
+    types = list(fit.soils)
+    if len(types) > 3:
+        raise ValueError(f"{len(types)} soil types: a sum adds at most three soils")
+    names = []
+    for kind in types:
+        base = re.sub(r"[^0-9a-zA-Z]+", "_", kind or "other_soil").strip("_") or "soil"
+        name = base if base not in circuit.components else f"{base}_soil"
+        while name in circuit.components or name in names:
+            name += "_"
+        names.append(name)
+    keep = {k: v for k, v in (tmpl.raw or {}).items()
+            if k not in _WRITTEN and k not in ("soil_name", "present")}
+    rel = os.path.relpath(os.path.abspath(circuit_path), os.path.dirname(os.path.abspath(output)))
+    if rel.count(".." + os.sep) > 1:        # far apart: the path as it is
+        rel = os.path.abspath(circuit_path)
+    lines = [f"# {h}" for h in header]
+    lines += [f"extends: {rel}", f"name: {circuit.name} (soils by type)", "components:",
+              f"  {tname}: null              # one soil model per soil type instead"]
+    for name, kind in zip(names, types):
+        f = fit.soils[kind]
+        lines += [f"  {name}:", "    type: fee_soil", f"    soil_name: {kind}"]
+        for key, value in fit.component_values(kind).items():
+            unit, k = _WRITTEN[key]
+            x = value * k if abs(value * k) > 1e-9 else 0.0
+            v = f"{x:.6g}" + (f" {unit}" if unit else "")
+            note = ""
+            if key in ("phi", "delta"):
+                note = f"   # +- {f.std[0 if key == 'phi' else 1] * k:.2g}"
+            elif key == "cohesion":
+                note = f"   # +- {f.std[2] * k:.2g}"
+            elif key == "density":
+                note = "   # held"
+            elif key == "fill_relief":
+                note = f"   # +- {f.fill_relief_std:.2g}"
+            lines.append(f"    {key}: {v}{note}")
+        lines += [f"    {k}: {_flow(v)}" for k, v in keep.items()]
+    inputs, outputs = {}, {}
+    for src, dst, _ in circuit.signals:
+        if dst[0] == tname:
+            inputs[dst[1]] = src
+        if src[0] == tname:
+            outputs.setdefault(src[1], []).append(dst)
+    sums = {}
+    for port in _SUMMED:
+        if port in outputs:
+            sums[port] = f"{tname}_{port}"
+            while sums[port] in circuit.components:
+                sums[port] += "_"
+            lines.append(f"  {sums[port]}: {{type: sum}}")
+    lines.append("connections:")
+    for port, (c, p) in inputs.items():
+        lines.append(f"  - [{c}.{p}, " + ", ".join(f"{n}.{port}" for n in names) + "]")
+    for port, dsts in outputs.items():
+        to = ", ".join(f"{c}.{p}" for c, p in dsts)
+        if port in sums:
+            lines += [f"  - [{n}.{port}, {sums[port]}.in{i}]" for i, n in enumerate(names, 1)]
+            lines.append(f"  - [{sums[port]}.out, {to}]")
+        else:
+            lines.append(f"  - [{names[0]}.{port}, {to}]")
+    return "\n".join(lines) + "\n"
+
+
 def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
     """A PNG of each dig's tip force as the payload-free statics read it
     against the fitted law of its soil type, over time: ``digs`` maps a dig's

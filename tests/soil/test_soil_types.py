@@ -198,8 +198,9 @@ def test_add_soil_needs_the_templates_soil():
 def test_soil_on_the_command_line(tmp_path):
     """`hydrasim soil CIRCUIT DIG... [-o NEW]`: the table per soil type; a new
     circuit with the fitted soil for the digs of one soil (the user's file
-    untouched, the values the estimator's); digs of two soils are reported
-    but not written, with the reason."""
+    untouched, the values the estimator's); for digs of two soils a variant
+    that extends the circuit with a soil model per type, each dig replayed in
+    its own; an output folder that does not exist is refused first."""
     import shutil
     import subprocess
     import sys
@@ -216,17 +217,31 @@ def test_soil_on_the_command_line(tmp_path):
     digs = [str(DIGS / f"{n}.csv") for n in ("dig_surface", "dig_1m", "dig_2m")]
     out = tmp_path / "circuits" / "two.yaml"
     p = run(*digs, "-o", str(out), "--plot", str(tmp_path / "plots"))
-    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
     png = tmp_path / "plots" / "soil_fit.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20e3
     assert "| sandy loam | dig_surface, dig_1m |" in p.stdout and "| loamy sand | dig_2m |" in p.stdout
-    assert "nothing written" in p.stderr and "2 soils" in p.stderr and not out.exists()
+    assert circuit.read_bytes() == before
+    assert "extends: soil.yaml\n" in out.read_text()
+    two = hydrasim.load_circuit(out)
+    assert "soil" not in two.components
+    m = dataclasses.replace(Machine.from_circuit(hydrasim.load_circuit(circuit)), rake_offset=0.0)
+    ref = T.fit_fee_soils(T.geometries_by_soil(m, [read_log(d) for d in digs]))
+    for name, kind in (("sandy_loam", "sandy loam"), ("loamy_sand", "loamy sand")):
+        got = two.component(name)
+        assert got["soil_name"] == kind and got["width"] == pytest.approx(1.1)
+        for key, value in ref.component_values(kind).items():
+            assert got[key] == pytest.approx(value, rel=1e-5, abs=1e-6), (name, key)
+    compare.apply_soil(two, read_log(digs[2]))
+    assert (two.component("sandy_loam")["present"], two.component("loamy_sand")["present"]) \
+        == (0.0, 1.0)
+    p = run(*digs[1:2], "-o", str(tmp_path / "nowhere" / "x.yaml"))
+    assert p.returncode == 1 and "does not exist" in p.stderr and "Traceback" not in p.stderr
     out = tmp_path / "circuits" / "sandy_loam.yaml"
     p = run(*digs[:2], "-o", str(out))
     assert p.returncode == 0, p.stderr
     assert circuit.read_bytes() == before
     assert out.read_text().startswith("# soil fitted by hydrasim")
-    m = dataclasses.replace(Machine.from_circuit(hydrasim.load_circuit(circuit)), rake_offset=0.0)
     ref = T.fit_fee_soils(T.geometries_by_soil(m, [read_log(d) for d in digs[:2]]))
     got = hydrasim.load_circuit(out).component("soil")
     for key, value in ref.component_values("sandy loam").items():
