@@ -120,8 +120,15 @@ def _read_text(path: str) -> str:
         raise HydrasimError([Diagnostic(f"file is {size / 1e6:.0f} MB; a circuit file over "
                                         f"{MAX_BYTES // 2**20} MiB is not plausible",
                                         Location(path))])
-    with open(path, "rb") as f:
-        raw = f.read()
+    if os.path.isdir(path):
+        raise HydrasimError([Diagnostic("this is a folder, not a circuit file",
+                                        Location(path))])
+    try:
+        with open(path, "rb") as f:
+            raw = f.read()
+    except OSError as exc:
+        raise HydrasimError([Diagnostic(f"cannot read circuit file: {exc.strerror}",
+                                        Location(path))]) from None
     if b"\x00" in raw:
         raise HydrasimError([Diagnostic("this is a binary file, not a YAML circuit",
                                         Location(path))])

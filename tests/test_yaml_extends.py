@@ -110,6 +110,9 @@ components:
     text = str(e.value)
     assert f"{base}:4:" in text and "colour" in text          # the base's own fault
     assert f"{child}:3:" in text and "colur" in text          # the child's
+    folder = write(tmp_path / "folder.yaml", "extends: .\n")
+    with pytest.raises(HydrasimError, match=r"folder.yaml:1:10: 'extends: .': this is a folder"):
+        hydrasim.load_circuit(folder)
     missing = write(tmp_path / "missing.yaml", "extends: nowhere.yaml\n")
     with pytest.raises(HydrasimError, match=r"missing.yaml:1:10: 'extends: nowhere.yaml'"):
         hydrasim.load_circuit(missing)
