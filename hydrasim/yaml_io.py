@@ -258,6 +258,9 @@ def _merge(base: LDict, child: LDict) -> LDict:
                     first = {"compare": "trace", "drive": "source"}.get(sub)
                     merged = _copy(was)
                     for col, spec in sv.items():
+                        if spec is None:                 # an entry of the base's removed
+                            merged.pop(col, None)
+                            continue
                         _put(merged, sv, col, _channel_entry(was.get(col), spec, first)
                              if first else spec)
                     sv = merged

@@ -75,6 +75,7 @@ connections:
 channels:
   compare:
     boom_cyl.p_cap: {{lag: 5 ms}}
+    pump2.p: null
   groups: null
 """)
     c = hydrasim.load_circuit(p)
@@ -88,6 +89,7 @@ channels:
     cap = next(ch for ch in chans if ch.column == "boom_cyl.p_cap")
     assert cap.trace == "boom_cyl.p_cap" and cap.lag == pytest.approx(0.005)
     assert "groups" not in c.channels and "bucket.cmd" in c.channels["drive"]
+    assert "pump2.p" not in c.channels["compare"] and "pump1.p" in c.channels["compare"]
     assert c.component("att").linkage is not None
 
 
