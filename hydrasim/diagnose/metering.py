@@ -6,8 +6,9 @@ passes the flow its work port's actuators take; where the log measures the
 supply pressure, the work port's pressure and the actuator's travel, the
 edge's effective area follows from the orifice law, whatever the load::
 
-    x      = the log's command through the spool's lag (first- or second-order,
-             the section's own time constant or natural frequency)
+    x      = the log's command as the model plays it (the drive's delay and
+             gain) through the spool's lag (first- or second-order, the
+             section's own time constant or natural frequency)
     Q_in   = sum over the cylinders on the fed port of  A_port v    (A_A v for A, -A_B v for B)
     dp     = p_P - p_port                     (the load check, open over its small drop)
     A_eff  = Q_in / (Cd sqrt(2 dp / rho))
@@ -246,15 +247,26 @@ def _reading(log, c):
     return (np.asarray(y, float) - c.offset) / (c.gain * c.sign)
 
 
-def _drive_column(circuit, valve_name) -> str | None:
+def _drive(circuit, valve_name):
+    """(log column, Drive) that plays the section's command, or None."""
     drive, _, _ = channel_map(circuit)
     src = circuit.signal_source().get((valve_name, "cmd"))
     if src is None:
         return None
     for col, d in drive.items():
         if d.source == src[0]:
-            return col
+            return col, d
     return None
+
+
+def _command(log, column, drive) -> np.ndarray:
+    """The command as the model plays it: the column late by the drive's
+    delay and scaled by its gain."""
+    t = np.asarray(log.t, float)
+    y = np.asarray(log.column(column, "the metering check"), float)
+    if drive.delay:
+        y = np.interp(t - drive.delay, t, y)
+    return drive.gain * y
 
 
 def _edge_table(valve, edge, x):
@@ -307,7 +319,8 @@ def read_metering(circuit, logs, min_drop: float = MIN_DROP, against=None) -> Me
     for vname in valves:
         v = comps[vname]
         supply = pcol.get(by_port[(vname, "P")].name)
-        command = _drive_column(circuit, vname)
+        played = _drive(circuit, vname)
+        command = played[0] if played else None
         if supply is None:
             skipped.append((vname, f"no compared channel reads its supply node "
                             f"{by_port[(vname, 'P')].name!r}"))
@@ -348,7 +361,7 @@ def read_metering(circuit, logs, min_drop: float = MIN_DROP, against=None) -> Me
             rows = []
             for lg in logs:
                 t = np.asarray(lg.t, float)
-                x = _spool(t, np.asarray(lg.column(command, "the metering check"), float), v)
+                x = _spool(t, _command(lg, command, played[1]), v)
                 speed = _rate(t, _reading(lg, tcol[moving[0]]))
                 q = np.zeros_like(t)
                 for c, p in cyls:
