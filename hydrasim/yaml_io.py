@@ -221,6 +221,14 @@ def _merge(base: LDict, child: LDict) -> LDict:
                 _put(comps, v, name, spec)
             v = comps
         elif k == "connections" and isinstance(v, list) and isinstance(old, list):
+            cut = {str(r) for it in v if isinstance(it, dict) and isinstance(it.get("remove"), list)
+                   for r in it["remove"]}
+            old = _without_ports(old, cut) if cut else old
+            v_pos = getattr(v, "item_pos", [(None, None)] * len(v))
+            kept = [(it, at) for it, at in zip(v, v_pos)
+                    if not (isinstance(it, dict) and "remove" in it)]
+            v = LList([it for it, _ in kept])
+            v.item_pos = [at for _, at in kept]
             items = list(old)
             pos = list(getattr(old, "item_pos", [(None, None)] * len(old)))
             named = {}                  # a base node by its name, or by its first port
@@ -277,6 +285,34 @@ def _merge(base: LDict, child: LDict) -> LDict:
     return out
 
 
+def _without_ports(conns, keep) -> LList:
+    """``conns`` with the port references ``keep`` refuses (a callable, or a
+    set of references to take out) taken out; a connection left with fewer
+    than two goes."""
+    if not callable(keep):
+        cut = keep
+        keep = lambda ref: str(ref) not in cut          # noqa: E731
+    kept = LList()
+    kept.line, kept.column = getattr(conns, "line", 0), getattr(conns, "column", 0)
+    pos = getattr(conns, "item_pos", [(None, None)] * len(conns))
+    for item, at in zip(conns, pos):
+        if isinstance(item, dict) and isinstance(item.get("ports"), list):
+            ports = [r for r in item["ports"] if keep(r)]
+            if len(ports) < 2:
+                continue
+            item = _copy(item)
+            item["ports"] = ports
+        elif isinstance(item, list):
+            ports = [r for r in item if keep(r)]
+            if len(ports) < 2:
+                continue
+            if len(ports) < len(item):
+                item = ports
+        kept.append(item)
+        kept.item_pos.append(at)
+    return kept
+
+
 def _drop(doc: LDict, removed: set) -> None:
     """Take the ports of the ``removed`` components out of ``doc``'s
     connections (a connection left with fewer than two goes), and their
@@ -285,26 +321,7 @@ def _drop(doc: LDict, removed: set) -> None:
         return str(ref).partition(".")[0] not in removed
     conns = doc.get("connections")
     if isinstance(conns, list):
-        kept = LList()
-        kept.line, kept.column = getattr(conns, "line", 0), getattr(conns, "column", 0)
-        pos = getattr(conns, "item_pos", [(None, None)] * len(conns))
-        for item, at in zip(conns, pos):
-            if isinstance(item, dict) and isinstance(item.get("ports"), list):
-                ports = [r for r in item["ports"] if keep(r)]
-                if len(ports) >= 2:
-                    item = _copy(item)
-                    item["ports"] = ports
-                else:
-                    continue
-            elif isinstance(item, list):
-                ports = [r for r in item if keep(r)]
-                if len(ports) < 2:
-                    continue
-                if len(ports) < len(item):
-                    item = ports
-            kept.append(item)
-            kept.item_pos.append(at)
-        doc["connections"] = kept
+        doc["connections"] = _without_ports(conns, keep)
     init = doc.get("initial")
     if isinstance(init, dict):
         for ref in [r for r in init if not keep(r)]:

@@ -164,3 +164,17 @@ components:
     text = str(e.value)
     assert "typo.yaml:3:3: 'boom_cy' has no 'type'" in text and "boom_cyl" in text
     assert "typo.yaml:4:3: 'bucket_cmdd: null' removes" in text and "bucket_cmd" in text
+
+
+def test_a_line_goes_in_between_where_the_base_joined_two_ports():
+    """tests/diagnose/pump_lift_lines.yaml: the base's [valve.A, cyl.A] taken
+    out (``{remove: [...]}``) and a hose put in between."""
+    base = hydrasim.load_circuit(ROOT / "tests" / "diagnose" / "pump_lift.yaml")
+    lines = hydrasim.load_circuit(ROOT / "tests" / "diagnose" / "pump_lift_lines.yaml")
+
+    def node_of(c, port):
+        return next(set(nd.members) for nd in c.physical_nodes() if port in nd.members)
+    assert ("cyl", "A") in node_of(base, ("valve", "A"))
+    assert node_of(lines, ("valve", "A")) == {("valve", "A"), ("line_A", "A")}
+    assert node_of(lines, ("cyl", "B")) == {("cyl", "B"), ("line_B", "B")}
+    assert lines.channels["compare"]["supply.p"] == "supply.p"
