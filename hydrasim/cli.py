@@ -256,8 +256,8 @@ def cmd_diagnose(args) -> int:
     os.makedirs(folder, exist_ok=True)
     rtol = min(float(circuit.settings.rtol), 1e-7)
     pngs = drep.plots(d, circuit, holdout or logs, folder, rtol)
-    atomic_write(os.path.join(folder, "report.md"), drep.markdown(d, args.circuit, logs, holdout,
-                                                                  pngs))
+    atomic_write(os.path.join(folder, "report.md"), drep.markdown(
+        d, args.circuit, logs, holdout, pngs, _metering_section(circuit, logs, args.workers)))
     written = file_values(circuit, [(r, v) for p, v in zip(d.params, d.values) for r in p.refs])
     if d.oil_column_applied:         # the measured oil column, unless the loop refitted it
         fitted = {k for k, _, _ in written}
@@ -278,6 +278,32 @@ def cmd_diagnose(args) -> int:
     print(f"\nwrote {improved} and {folder}/ (report.md, residual plots) in {d.wall:.1f} s "
           f"({d.runs:,} simulations of one log)")
     return 0
+
+
+def _metering_section(circuit, logs, workers) -> list[str]:
+    """The report's section on the valves' meter-in edges read from the fit
+    logs against the circuit's own replay (evidence beside the effects'
+    for the valve_* candidates); empty for a circuit without open-centre
+    sections or logs that do not tell them."""
+    from hydrasim.diagnose import metering as ME
+    if not any(c.type_name == "open_centre_valve" for c in circuit.components.values()):
+        return []
+    try:
+        m = ME.read_metering(circuit, logs, against=ME.replay_logs(circuit, logs, workers))
+    except HydrasimError as exc:
+        return ["## The valves' meter-in edges", "", f"not read from the fit logs: {exc}", ""]
+    flagged = [f"{e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: "
+               f"{b.against_model:.2f}" for e in m.edges for b in e.bins
+               if b.n >= ME.FLAG_SAMPLES and b.model_n >= ME.FLAG_SAMPLES
+               and not ME.AGREE[0] <= b.against_model <= ME.AGREE[1]]
+    print("\nthe valves' meter-in edges from the fit logs against the circuit's replay: " +
+          ("off by more than 0.80-1.25 at " + "; ".join(flagged) if flagged else
+           "every well-filled bin within 0.80-1.25 (docs/metering.md)"))
+    return ["## The valves' meter-in edges (`hydrasim metering --replay` on the fit logs)", "",
+            "The meter-in area each section's edge passes, read from the logs' pressures and "
+            "speeds, against the given circuit's replay read alike (docs/metering.md): "
+            "evidence beside the effects' for the valve candidates.", "", "```", m.text(),
+            "```", ""]
 
 
 def cmd_oil_column(args) -> int:

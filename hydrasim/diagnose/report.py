@@ -132,7 +132,9 @@ def plots(d: Diagnosis, circuit, logs, folder: str, rtol) -> list[str]:
     return files
 
 
-def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs) -> str:
+def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs,
+             extra: list[str] | None = None) -> str:
+    """The report (``extra``: further sections' lines, at the end)."""
     md = [f"# diagnose: {os.path.basename(circuit_path)}", "",
           f"- fit logs: {', '.join(lg.name for lg in logs)}",
           f"- holdout logs: {', '.join(lg.name for lg in holdout) or 'none (AIC on the fit logs)'}",
@@ -146,4 +148,4 @@ def markdown(d: Diagnosis, circuit_path: str, logs, holdout, pngs) -> str:
         md.append(f"| `{p.key}` | {v:.5g} | {a:.5g} .. {b:.5g} | {p.unit} |")
     md += ["", "## Residuals", ""] + [f"![{os.path.basename(p)}]({os.path.basename(p)})"
                                       for p in pngs] + [""]
-    return "\n".join(md)
+    return "\n".join(md + list(extra or []))

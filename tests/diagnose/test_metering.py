@@ -143,3 +143,26 @@ def test_the_command_line_reads_and_plots(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     assert main(["metering", str(OC), lg.path, "--min-drop", "two bar"]) == 1
     assert "--min-drop" in capsys.readouterr().err
+
+
+def test_diagnose_reports_the_meter_in_edges_beside_the_effects(tmp_path, capsys):
+    """`hydrasim diagnose` on an open-centre circuit adds the meter-in edges
+    read from the fit logs against the given circuit's replay to its report:
+    the lift cut to 0.7 reads 0.7 of its replay there, flagged, beside the
+    valve_metering effect the loop fits."""
+    circ = tmp_path / "lift.yaml"
+    circ.write_text(f"extends: {OC}\ncomponents:\n  pump: {{displacement: 140 cm^3/rev}}\n")
+    fit = lift_log(tmp_path, 0.7)
+    hold = read_log(make_log(tmp_path / "hold.csv", {"section.metering_gain": 0.7, **PUMP},
+                             noise=0.002, seed=2, circuit=OC, cmd=staircase, t_end=4.2,
+                             traces=TRACES))
+    rc = main(["diagnose", str(circ), fit.path, "--holdout", hold.path, "--effects",
+               "valve_metering", "--workers", "1", "-o", str(tmp_path / "rep")])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "meter-in edges from the fit logs against the circuit's replay: off" in out
+    assert "section P-A" in out
+    report = (tmp_path / "rep" / "report.md").read_text()
+    assert "## The valves' meter-in edges" in report and "measured / replay" in report
+    rows = [ln for ln in report.splitlines() if ln.startswith("  | 5.0-6.5 |")]
+    assert rows and float(rows[0].split("|")[-2]) == pytest.approx(0.7, rel=0.05)
