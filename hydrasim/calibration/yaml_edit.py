@@ -67,14 +67,21 @@ def _into_mapping(text, node, owner, name, new):
     if node.flow_style:
         close = text.rindex("}", 0, node.end_mark.index)
         return (close, close, f", {name}: {new}")
+    return _after_last(text, node, [f"{name}: {new}"])
+
+
+def _after_last(text, node: yaml.MappingNode, lines: list[str]):
+    """(start, end, replacement) putting ``lines`` (relative indents kept)
+    after the last entry of the block mapping ``node``, at its indent."""
     last_k, last_v = node.value[-1]
     indent = " " * last_k.start_mark.column
+    body = "\n".join(indent + ln for ln in lines)
     end = last_v.end_mark.index
     if end > 0 and text[end - 1] == "\n":      # a block collection ends at the next line
-        return (end, end, f"{indent}{name}: {new}\n")
+        return (end, end, body + "\n")
     eol = text.find("\n", end)
     eol = len(text) if eol < 0 else eol
-    return (eol, eol, f"\n{indent}{name}: {new}")
+    return (eol, eol, "\n" + body)
 
 
 def _extends(root) -> bool:
@@ -92,15 +99,7 @@ def _append_section(text, root, section, body: str):
         return (end, end, f"{pre}{section}:\n{body}")
     if not isinstance(sec, yaml.MappingNode) or sec.flow_style or not sec.value:
         raise HydrasimError(f"cannot add to '{section}' in the file: write it as a block mapping")
-    last_k, last_v = sec.value[-1]
-    indent = " " * last_k.start_mark.column
-    lines = "\n".join(indent + ln[2:] for ln in body.rstrip("\n").split("\n"))
-    end = last_v.end_mark.index
-    if end > 0 and text[end - 1] == "\n":      # a block collection ends at the next line
-        return (end, end, lines + "\n")
-    eol = text.find("\n", end)
-    eol = len(text) if eol < 0 else eol
-    return (eol, eol, "\n" + lines)
+    return _after_last(text, sec, [ln[2:] for ln in body.rstrip("\n").split("\n")])
 
 
 def _edits_for(text: str, root: yaml.MappingNode, owner: str, name: str, new: str):
