@@ -143,6 +143,11 @@ def test_the_command_line_reads_and_plots(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     assert main(["metering", str(OC), lg.path, "--min-drop", "two bar"]) == 1
     assert "--min-drop" in capsys.readouterr().err
+    circ = tmp_path / "lift.yaml"                   # the lift with its pump, as a variant
+    circ.write_text(f"extends: {OC}\ncomponents:\n  pump: {{displacement: 140 cm^3/rev}}\n")
+    assert main(["metering", str(circ), lg.path, "--replay", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "measured / replay" in out and "off the model's replay" in out
 
 
 def test_diagnose_reports_the_meter_in_edges_beside_the_effects(tmp_path, capsys):
