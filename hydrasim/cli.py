@@ -705,7 +705,11 @@ def cmd_validate(args) -> int:
     circuit = hydrasim.load_circuit(args.circuit)
     model = assemble(circuit)
     n_alg = len(model.algebraic_idx)
-    print(f"{args.circuit}: OK - {len(circuit.components)} components, "
+    bases = [os.path.relpath(f) for f in getattr(circuit, "source_files", {})
+             if f != circuit.source]
+    print(f"{args.circuit}"
+          + (f" (extends {' <- '.join(bases)})" if bases else "")
+          + f": OK - {len(circuit.components)} components, "
           f"{len(model.nodes)} nodes, {model.n} states ({model.n - n_alg} differential, "
           f"{n_alg} algebraic)")
     return 0

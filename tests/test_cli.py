@@ -23,6 +23,8 @@ def test_simulate_writes_csv(tmp_path):
 def test_validate_and_types():
     p = hydrasim("validate", str(ROOT / "circuits" / "open_centre_two_sections.yaml"))
     assert p.returncode == 0 and "OK" in p.stdout and "algebraic" in p.stdout
+    p = hydrasim("validate", str(ROOT / "circuits" / "excavator_20t_autodig.yaml"))
+    assert p.returncode == 0 and "(extends " in p.stdout and "excavator_20t.yaml): OK" in p.stdout
     p = hydrasim("types", "cylinder")
     assert p.returncode == 0 and "bore" in p.stdout
 
