@@ -292,10 +292,8 @@ def _metering_section(circuit, logs, workers) -> list[str]:
         m = ME.read_metering(circuit, logs, against=ME.replay_logs(circuit, logs, workers))
     except HydrasimError as exc:
         return ["## The valves' meter-in edges", "", f"not read from the fit logs: {exc}", ""]
-    flagged = [f"{e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: "
-               f"{b.against_model:.2f}" for e in m.edges for b in e.bins
-               if b.n >= ME.FLAG_SAMPLES and b.model_n >= ME.FLAG_SAMPLES
-               and not ME.AGREE[0] <= b.against_model <= ME.AGREE[1]]
+    flagged = [f"{e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: {m.ratio(b):.2f}"
+               for e, b in m.off()]
     print("\nthe valves' meter-in edges from the fit logs against the circuit's replay: " +
           ("off by more than 0.80-1.25 at " + "; ".join(flagged) if flagged else
            "every well-filled bin within 0.80-1.25 (docs/metering.md)"))
@@ -353,21 +351,16 @@ def cmd_metering(args) -> int:
           "(docs/metering.md):")
     print(m.text())
     what = "the model's replay" if args.replay else "its table"
-
-    def ratio(b):
-        return b.against_model if args.replay else b.ratio
-    full = [(e, b) for e in m.edges for b in e.bins if b.n >= ME.FLAG_SAMPLES
-            and (not args.replay or b.model_n >= ME.FLAG_SAMPLES)]
-    off = [(e, b) for e, b in full if not ME.AGREE[0] <= ratio(b) <= ME.AGREE[1]]
+    off = m.off()
     if off:
         print(f"\nbins of {ME.FLAG_SAMPLES} or more samples off {what} by more than "
               f"{ME.AGREE[0]:.2f}-{ME.AGREE[1]:.2f}:")
         for e, b in off:
-            print(f"  {e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: {ratio(b):.2f} "
+            print(f"  {e.valve} {e.edge} at {b.lo * 1e3:.1f}-{b.hi * 1e3:.1f} mm: {m.ratio(b):.2f} "
                   f"of {what}'s area ({b.n} samples)")
     else:
         print(f"\nevery bin of {ME.FLAG_SAMPLES} or more samples within {ME.AGREE[0]:.2f}-"
-              f"{ME.AGREE[1]:.2f} of {what} ({len(full)} bins)")
+              f"{ME.AGREE[1]:.2f} of {what} ({len(m.full())} bins)")
     if args.plot:
         os.makedirs(args.plot, exist_ok=True)
         print(f"wrote {ME.plot(m, os.path.join(args.plot, 'metering.png'))}")

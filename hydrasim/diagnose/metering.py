@@ -114,6 +114,21 @@ class Metering:
 
     replayed: bool = False    # the bins carry the model's replay (read_metering(against=...))
 
+    def ratio(self, b: Bin) -> float:
+        """A bin's measured area over its reference: the replay's when read
+        against one, else the declared table's."""
+        return b.against_model if self.replayed else b.ratio
+
+    def full(self) -> list:
+        """(edge, bin) of every bin of FLAG_SAMPLES or more samples (on the
+        replay too, when read against one)."""
+        return [(e, b) for e in self.edges for b in e.bins if b.n >= FLAG_SAMPLES
+                and (not self.replayed or b.model_n >= FLAG_SAMPLES)]
+
+    def off(self) -> list:
+        """The bins of :meth:`full` whose :meth:`ratio` is outside AGREE."""
+        return [(e, b) for e, b in self.full() if not AGREE[0] <= self.ratio(b) <= AGREE[1]]
+
     def text(self) -> str:
         out = []
         for e in self.edges:
@@ -147,10 +162,9 @@ def _nodes(circuit):
     return by_port
 
 
-def _pressure_columns(circuit, by_port) -> dict:
-    """node name -> (log column, gain, offset, sign) of a compared channel
-    reading that node's pressure."""
-    _, channels, _ = channel_map(circuit)
+def _pressure_columns(circuit, channels, by_port) -> dict:
+    """node name -> the compared channel (compare.Channel) reading that
+    node's pressure."""
     comps = circuit.components
     out = {}
     for c in channels:
@@ -168,10 +182,9 @@ def _pressure_columns(circuit, by_port) -> dict:
     return out
 
 
-def _travel_columns(circuit, by_port) -> dict:
+def _travel_columns(circuit, channels, by_port) -> dict:
     """cylinder -> compared channel of its travel (its ``x``, or the
     excavator linkage's cylinder length on its rod)."""
-    _, channels, _ = channel_map(circuit)
     comps = circuit.components
     by_trace = {c.trace: c for c in channels}
     out = {}
@@ -247,9 +260,8 @@ def _reading(log, c):
     return (np.asarray(y, float) - c.offset) / (c.gain * c.sign)
 
 
-def _drive(circuit, valve_name):
-    """(log column, Drive) that plays the section's command, or None."""
-    drive, _, _ = channel_map(circuit)
+def _drive(circuit, drive, valve_name):
+    """(log column, Drive) of ``drive`` that plays the section's command, or None."""
     src = circuit.signal_source().get((valve_name, "cmd"))
     if src is None:
         return None
@@ -309,17 +321,17 @@ def read_metering(circuit, logs, min_drop: float = MIN_DROP, against=None) -> Me
             f"{circuit.name}: no open_centre_valve to read the metering of",
             suggestion="the metering check reads open-centre sections (type: open_centre_valve)"))
     by_port = _nodes(circuit)
-    pcol = _pressure_columns(circuit, by_port)
-    tcol = _travel_columns(circuit, by_port)
+    drive, channels, ref = channel_map(circuit)
+    pcol = _pressure_columns(circuit, channels, by_port)
+    tcol = _travel_columns(circuit, channels, by_port)
     rho = circuit.fluid.density
     beta = circuit.fluid.bulk_modulus
-    _, _, ref = channel_map(circuit)
     p_floor = MIN_PORT + (0.0 if ref == "gauge" else circuit.fluid.p_atm)
     edges, skipped = [], []
     for vname in valves:
         v = comps[vname]
         supply = pcol.get(by_port[(vname, "P")].name)
-        played = _drive(circuit, vname)
+        played = _drive(circuit, drive, vname)
         command = played[0] if played else None
         if supply is None:
             skipped.append((vname, f"no compared channel reads its supply node "
