@@ -388,6 +388,18 @@ def dig_phases(circuit: Circuit, log: Log, t) -> list[tuple[str, np.ndarray]]:
     return [("in soil", below), ("free", ~below)]
 
 
+def replay_log(cmp: Comparison) -> Log:
+    """A comparison's replay as a log of its own: the compared channels as
+    simulated (read as the channels read them), every other column (the
+    commands) as logged, on the log's time base."""
+    log = cmp.log
+    t = np.asarray(cmp.t, float) + log.t[0]
+    cols = {k: np.interp(t, log.t, log.column(k)) for k in log.columns if k not in cmp.simulated}
+    cols.update({k: np.asarray(v, float) for k, v in cmp.simulated.items()})
+    return Log(f"{log.name} (replayed)", log.path, t, cols, dict(log.units),
+               dict(log.raw_units), dict(log.meta))
+
+
 def compare(circuit: Circuit, log: Log, progress=None, solver=None,
             extra_phases: list[tuple[str, float, float]] | None = None) -> Comparison:
     """Drive ``circuit`` with ``log``, simulate its duration and compare."""

@@ -221,6 +221,15 @@ class Cylinder(Component):
             return a_a, a_a - a_face, a_face
         return self["area_A"], self["area_B"], self["area_A"] - self["area_B"]
 
+    def friction_law(self) -> tuple[float, float, float, float, float]:
+        """(b, F_c, F_s, v_s, v_eps) of :func:`friction_force`: the sliding
+        friction this cylinder opposes its motion with (with the stick-slip
+        law, its steady sliding curve; at rest it may hold anything up to F_s)."""
+        f_c = self["coulomb_friction"]
+        f_s = f_c if math.isnan(self["static_friction"]) else self["static_friction"]
+        return (self["viscous_friction"], f_c, f_s, self["stribeck_velocity"],
+                self["friction_smoothing"])
+
     def capacitive_ports(self):
         ports = ("A", "B") if self["chamber_volumes"] else ()
         return ports + ("rod",) if self["piston_mass"] > 0 else ports
@@ -237,11 +246,9 @@ class Cylinder(Component):
 
     def pack(self, fluid):
         a_a, a_b, a_face = self.areas()
-        f_c = self["coulomb_friction"]
-        f_s = f_c if math.isnan(self["static_friction"]) else self["static_friction"]
+        b, f_c, f_s, v_s, v_eps = self.friction_law()
         return [a_a, a_b, self["stroke"], self["dead_volume_A"], self["dead_volume_B"],
-                self["piston_mass"], self["viscous_friction"], f_c, f_s,
-                self["stribeck_velocity"], self["friction_smoothing"], self["leakage"],
+                self["piston_mass"], b, f_c, f_s, v_s, v_eps, self["leakage"],
                 self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
                 a_face, 1.0 if self["chamber_volumes"] else 0.0,
                 self["bristle_stiffness"], self["bristle_damping"]]

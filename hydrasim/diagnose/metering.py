@@ -417,15 +417,9 @@ def read_metering(circuit, logs, min_drop: float = MIN_DROP, against=None) -> Me
 
 
 def _replay(job):
-    from hydrasim.compare import compare
-    from hydrasim.fielddata import Log
+    from hydrasim.compare import compare, replay_log
     circuit, log = job
-    cmp = compare(circuit, log)
-    t = np.asarray(cmp.t, float) + log.t[0]
-    cols = {k: np.interp(t, log.t, log.column(k)) for k in log.columns if k not in cmp.simulated}
-    cols.update({k: np.asarray(v, float) for k, v in cmp.simulated.items()})
-    return Log(f"{log.name} (replayed)", log.path, t, cols, dict(log.units), dict(log.raw_units),
-               dict(log.meta))
+    return replay_log(compare(circuit, log))
 
 
 def replay_logs(circuit, logs, workers: int | None = None) -> list:

@@ -125,16 +125,45 @@ def moment_residuals(st: Statics) -> dict:
     return out
 
 
-def from_log(lk: Linkage, log, cylinders: dict, payload: float = 0.0, tooth_angle: float = 0.0):
+def tip_wrench(lk: Linkage, q, F_cyl, payload: float = 0.0, qd=None, qdd=None) -> np.ndarray:
+    """The wrench (F_x, F_z, M) on the bucket at the tip [N, N, N m] that
+    balances the cylinder forces ``F_cyl`` [N] at pose ``q`` [rad]: with the
+    joint rates ``qd`` [rad/s] and accelerations ``qdd`` [rad/s^2] the
+    linkage's inverse dynamics (the forward model's equations of motion
+    ``M qdd + h = g + tau_cyl + J^T W``, the payload in the bucket's mass),
+    without them the statics above (``qdd = h = 0``)::
+
+        W = -J^-T (tau_cyl + g(q) - M(q) qdd - h(q, qd))
+    """
+    q = np.asarray(q, float)
+    L, dL = lk.lengths(q)
+    if qd is None:
+        _, _, g = lk.dynamics(q, np.zeros(3), payload)
+        rhs = np.asarray(F_cyl, float) * dL + g
+    else:
+        M, h, g = lk.dynamics(q, np.asarray(qd, float), payload)
+        rhs = np.asarray(F_cyl, float) * dL + g - M @ np.asarray(qdd, float) - h
+    _, Jt = lk.tip(q)
+    return -np.linalg.solve(np.vstack([Jt, np.ones(3)]).T, rhs)
+
+
+def from_log(lk: Linkage, log, cylinders: dict, payload: float = 0.0, tooth_angle: float = 0.0,
+             forces=None):
     """Tip wrench and pin forces over a log. ``cylinders``: for 'boom', 'arm',
     'bucket': (area_cap, area_rod, count) [m^2]; gauge pressures from the
-    columns ``<j>_cyl.p_cap`` / ``p_rod``, angles from ``<j>.angle``."""
+    columns ``<j>_cyl.p_cap`` / ``p_rod``, angles from ``<j>.angle``.
+    ``forces`` (n, 3) [N]: the cylinders' net forces on the linkage instead of
+    the pressures' (e.g. less their friction)."""
     n = len(log.t)
     out = {k: np.full(n, np.nan) for k in ("Fx", "Fz", "M", "F_t", "F_n", "B0", "B1", "B2")}
     joints = ("boom", "arm", "bucket")
     q = np.column_stack([log.column(f"{j}.angle") for j in joints])
-    F = np.column_stack([cylinder_forces(log.column(f"{j}_cyl.p_cap"), log.column(f"{j}_cyl.p_rod"),
-                                         *cylinders[j]) for j in joints])
+    if forces is not None:
+        F = np.asarray(forces, float)
+    else:
+        F = np.column_stack([cylinder_forces(log.column(f"{j}_cyl.p_cap"),
+                                             log.column(f"{j}_cyl.p_rod"), *cylinders[j])
+                             for j in joints])
     for k in range(n):
         if not (np.all(np.isfinite(q[k])) and np.all(np.isfinite(F[k]))):
             continue

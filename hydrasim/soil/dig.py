@@ -11,12 +11,16 @@ Per sample, from the joint angles ``q`` and the terrain before the dig:
             limited to 15..90 deg                 rake: tooth from the horizontal
     dV_s/dt = w d |v| (1 - V_s / capacity)        swept volume [m^3] (as fee_soil)
 
-and the measured tip wrench from the cylinder pressures by the linkage's
-inverse statics (hydrasim.mechanics.statics), taken without payload; the
-wrench one kilogram in the bucket adds to it, ``payload_wrench``, lets an
+and the measured tip wrench from the cylinder forces (the pressures' less the
+cylinders' friction at their measured speed) by the linkage's inverse
+dynamics (``hydrasim.mechanics.statics.tip_wrench``: the forward model's
+equations of motion, the joint accelerations from the logged angles; its
+statics with ``Machine.inertia`` false), taken without payload; the wrench
+one kilogram in the bucket adds to it, ``payload_wrench``, lets an
 estimator (or a user) separate the soil's weight in the bucket from the
-cutting force: ``W_measured = W_soil + m_payload payload_wrench`` (its force part is
-(0, -g): the weight, pointing down). Statistics: time below the
+cutting force: ``W_measured = W_soil + m_payload payload_wrench`` (its force
+part is (0, -g) less the bucket's acceleration: the weight, pointing down,
+and the inertia of the kilogram). Statistics: time below the
 surface, energy (the integral of the cylinder forces times the cylinder
 speeds, counted where positive: work the actuators do), swept volume, peak
 force.
@@ -24,7 +28,7 @@ force.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,13 +43,23 @@ RAKE_MIN, RAKE_MAX = 0.26, 1.5708          # rad, as the fee_soil component
 @dataclass
 class Machine:
     """What the soil estimation needs of a circuit: the linkage, per joint
-    (cap area, rod area, number of cylinders) [m^2], and the bucket."""
+    (cap area, rod area, number of cylinders) [m^2], the bucket, and per joint
+    the cylinders' sliding friction law ``(b, F_c, F_s, v_s, v_eps)`` (each
+    cylinder's, :meth:`hydrasim.components.cylinders.Cylinder.friction_law`;
+    none: frictionless), which is taken off the pressures' force so that the
+    soil is read from the forces the model's cylinders would put on the
+    linkage. ``inertia``: the tip wrench by the linkage's inverse dynamics
+    (the joint accelerations from the logged angles) rather than its statics,
+    so that the soil is read from the same equations of motion the model
+    replays it with."""
     linkage: object
     cylinders: dict
     width: float
     capacity: float
     tooth_angle: float = 0.0
     rake_offset: float = 0.0
+    friction: dict = field(default_factory=dict)
+    inertia: bool = True
 
     @classmethod
     def from_circuit(cls, circuit) -> "Machine":
@@ -58,7 +72,7 @@ class Machine:
             raise ValueError(f"circuit {circuit.name!r} needs exactly one excavator_linkage "
                              f"(has {len(links)})")
         att = links[0]
-        cyl = {}
+        cyl, fric = {}, {}
         for node in circuit.physical_nodes():
             members = dict(node.members)
             for j in JOINTS:
@@ -68,6 +82,9 @@ class Machine:
                     if on:
                         a_cap, a_rod, _ = on[0].areas()
                         cyl[j] = (a_cap, a_rod, len(on))
+                        law = on[0].friction_law() if hasattr(on[0], "friction_law") else None
+                        if law is not None and any(law[:3]):
+                            fric[j] = law
         missing = [j for j in JOINTS if j not in cyl]
         if missing:
             raise ValueError(f"no cylinder on the linkage port(s) {', '.join(missing)}")
@@ -75,7 +92,7 @@ class Machine:
         if soils:
             s = soils[0]
             return cls(att.linkage, cyl, s["width"], s["capacity"], s["tooth_angle"],
-                       s["rake_offset"])
+                       s["rake_offset"], fric)
         raise ValueError(f"circuit {circuit.name!r} has no fee_soil component: it gives the "
                          "bucket width and capacity")
 
@@ -176,6 +193,48 @@ def swept_volume(t, depth, speed, width, capacity):
     return v
 
 
+RATE_WINDOW = 0.1      # [s] the Savitzky-Golay window of the joint rates
+
+
+def joint_rates(t, q) -> tuple[np.ndarray, np.ndarray]:
+    """Joint rates [rad/s] and accelerations [rad/s^2] (n, 3) of the angles
+    ``q`` (n, 3) sampled at ``t``: a quadratic Savitzky-Golay fit over
+    :data:`RATE_WINDOW` (it passes the oil columns' 3-10 Hz ringing, which the
+    acceleration must see; a log too short for the window gets zero rates)."""
+    from scipy.signal import savgol_filter
+    n = len(t)
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    window = max(5, int(round(RATE_WINDOW / dt)) | 1)
+    if n < window:
+        return np.zeros_like(q), np.zeros_like(q)
+    return (savgol_filter(q, window, 2, deriv=1, delta=dt, axis=0),
+            savgol_filter(q, window, 2, deriv=2, delta=dt, axis=0))
+
+
+def cylinder_friction(machine: Machine, t, lengths) -> np.ndarray:
+    """(n, 3) [N]: the friction the cylinders of each joint oppose their
+    measured motion with (``lengths`` (n, 3) pin to pin [m]; the speed by a
+    50 ms Savitzky-Golay derivative, the law of :attr:`Machine.friction`,
+    times the joint's cylinder count)."""
+    from scipy.signal import savgol_filter
+    from hydrasim.components.cylinders import friction_force
+    out = np.zeros((len(t), len(JOINTS)))
+    if not machine.friction or len(t) < 2:
+        return out
+    dt = float(np.median(np.diff(t)))
+    window = max(5, int(round(0.05 / dt)) | 1)
+    if len(t) < window:
+        return out
+    for k, j in enumerate(JOINTS):
+        law = machine.friction.get(j)
+        if law is None:
+            continue
+        v = savgol_filter(lengths[:, k], window, 2, deriv=1, delta=dt)
+        count = machine.cylinders[j][2]
+        out[:, k] = count * np.array([friction_force(vi, *law) for vi in v])
+    return out
+
+
 def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeometry:
     """The dig geometry and measured tip force of a field log (terrain from
     its meta file unless given)."""
@@ -198,19 +257,27 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
                                            log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
                          for j in JOINTS])
-    wrench = S.from_log(lk, log, machine.cylinders, 0.0, machine.tooth_angle)
+    lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
+    F_net = F - cylinder_friction(machine, t, lengths)
+    qd_f, qdd_f = joint_rates(t, q) if machine.inertia else (None, None)
+    W = np.full((n, 3), np.nan)
     per_kg = np.full((n, 3), np.nan)
     zero = np.zeros(3)
     for k in range(n):
-        if np.all(np.isfinite(q[k])):
-            # a carried kilogram read as a tip load: the payload-free statics explains
-            # its weight by an external pull down, i.e. W(0 kg) - W(1 kg) for the same forces
-            per_kg[k] = (S.solve(lk, q[k], zero, 0.0, machine.tooth_angle).wrench
-                         - S.solve(lk, q[k], zero, 1.0, machine.tooth_angle).wrench)
-    lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
+        if not np.all(np.isfinite(q[k])):
+            continue
+        r = (None, None) if qd_f is None else (qd_f[k], qdd_f[k])
+        if np.all(np.isfinite(F_net[k])) and (r[0] is None or np.all(np.isfinite(r))):
+            W[k] = S.tip_wrench(lk, q[k], F_net[k], 0.0, *r)
+        # a carried kilogram read as a tip load: the payload-free balance explains
+        # its weight (and inertia) by an external pull, i.e. W(0 kg) - W(1 kg) for the
+        # same forces
+        if r[0] is None or np.all(np.isfinite(r)):
+            per_kg[k] = S.tip_wrench(lk, q[k], zero, 0.0, *r) - S.tip_wrench(lk, q[k], zero,
+                                                                              1.0, *r)
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
-    return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, wrench["Fx"], wrench["Fz"],
-                       wrench["M"], power, machine.width, per_kg, machine.capacity, inc)
+    return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, W[:, 0], W[:, 1],
+                       W[:, 2], power, machine.width, per_kg, machine.capacity, inc)
 
 
 def terrain_after(result, terrain: Terrain, linkage: str = "att") -> Terrain:

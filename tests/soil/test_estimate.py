@@ -60,13 +60,15 @@ def test_partials_at_the_least_force_angle_equal_finite_differences(dig):
         np.testing.assert_allclose(J[:, :, k], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
 
 
-def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
+def test_payload_wrench_is_the_statics_of_the_carried_soil(machine):
     """What 1 kg in the bucket adds to what the payload-free inverse statics
     reads: its weight, pointing down (independent: (0, -g) N/kg; the field
     logs read -15 kN at the tip once the bucket is out with its 1.5 t), and
     linear in the payload (the linkage's own statics with 900 kg at a few
-    poses)."""
+    poses). (With the inverse dynamics, the default, it adds the payload's
+    inertia as well: the next test.)"""
     log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    dig = from_log(dataclasses.replace(machine, inertia=False), log)
     q = np.column_stack([log.column(f"{j}.angle") for j in ("boom", "arm", "bucket")])
     F = np.array([1e5, -4e4, 6e4])
     for k in (100, 400, 700):
@@ -75,6 +77,45 @@ def test_payload_wrench_is_the_statics_of_the_carried_soil(machine, dig):
         np.testing.assert_allclose(without - with_soil, 900.0 * dig.payload_wrench[k],
                                    rtol=1e-9, atol=1e-6)
         np.testing.assert_allclose(dig.payload_wrench[k, :2], [0.0, -9.81], atol=1e-9)
+
+
+def test_the_soil_read_from_a_simulated_dig_is_the_soil_component_s_force():
+    """Inverting the forward model: dig_1m replayed through the soil circuit
+    with the cylinders' friction the free-air logs gave (boom 17.6 kN
+    tanh(v / 50 mm/s) per cylinder, arm 5.6 kN tanh(v / 20 mm/s), bucket
+    9.1 kN Coulomb), then read back from the replay's own angles, lengths and
+    pressures as if it were a field log. The soil component's force
+    (independent: the simulation's output) is what the dig geometry's
+    wrench less its payload's must be. The linkage's inverse dynamics with
+    the cylinders' friction taken off give it to 2 % of its mean over the
+    samples in the soil (measured 0.5 kN of 54 kN); the inverse statics of the
+    bare pressures, which leave out the links' and the payload's inertia and
+    the friction, miss it by 8 % (4.6 kN)."""
+    circuit = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    for name, f_c, v_eps in (("boom_cyl", 17.6e3, 0.05), ("boom_cyl_2", 17.6e3, 0.05),
+                             ("arm_cyl", 5.6e3, 0.02), ("bucket_cyl", 9.1e3, 1e-3)):
+        circuit.component(name).values.update(coulomb_friction=f_c, friction_smoothing=v_eps)
+    log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    cmp = compare.compare(copy.deepcopy(circuit), log)
+    replay = compare.replay_log(cmp)
+    res = cmp.result
+    soil = np.column_stack([np.interp(cmp.t, res.t, res[f"soil.{k}"]) for k in ("fx", "fz")])
+    payload = np.interp(cmp.t, res.t, res["soil.payload"])
+    inside = np.hypot(*soil.T) > 2e3
+    machine = Machine.from_circuit(circuit)
+    assert set(machine.friction) == {"boom", "arm", "bucket"}
+
+    def error(m):
+        g = from_log(m, replay)
+        read = np.column_stack([g.fx, g.fz]) - payload[:, None] * g.payload_wrench[:, :2]
+        return np.sqrt(np.mean(np.sum((read - soil)[inside] ** 2, axis=1)))
+
+    mean = np.mean(np.hypot(*soil[inside].T))
+    assert inside.sum() > 300 and mean > 30e3
+    dynamics = error(machine)
+    statics = error(dataclasses.replace(machine, friction={}, inertia=False))
+    assert dynamics < 0.02 * mean, (dynamics, mean)
+    assert statics > 3 * dynamics, (statics, dynamics)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
