@@ -5,9 +5,10 @@
 # mass held at 1700 kg/m^3; docs/soil.md "Soil types and the fill relief"):
 # dig_surface and dig_1m are in sandy loam, dig_2m in loamy sand (their metas).
 # A log replays in the soil its meta names (the other model absent); a log that
-# names no soil meets both as declared. Force RMS against the digs' statics
-# 6.10 kN (sandy loam, 975 samples) and 7.13 kN (loamy sand, 710), against the
-# pooled soil's 10.4 kN.
+# names no soil meets both as declared. Force RMS against the digs' tip forces
+# (the linkage's inverse dynamics less the cylinders' friction, 2026-12-18)
+# 4.64 kN (sandy loam, 975 samples) and 5.08 kN (loamy sand, 710); by the
+# inverse statics, before: 6.10 and 7.13 kN, against the pooled soil's 10.4 kN.
 extends: excavator_20t_soil.yaml
 name: FG-200 20 t excavator in sandy loam and loamy sand
 components:
@@ -15,13 +16,13 @@ components:
   sandy_loam:
     type: fee_soil
     soil_name: sandy loam
-    phi: 23.84 deg              # +- 0.53
-    delta: 22.98 deg            # +- 0.20
-    cohesion: 6.14 kPa          # +- 0.26
+    phi: 22.90 deg              # +- 0.46
+    delta: 22.62 deg            # +- 0.16
+    cohesion: 6.82 kPa          # +- 0.23
     density: 1700 kg/m^3        # held
     surcharge: 0
     rake_offset: 42.5 deg       # the offset grid's edge (docs/soil.md)
-    fill_relief: 0.570          # +- 0.006
+    fill_relief: 0.563          # +- 0.005
     fill_exponent: 8
     width: 1.1 m
     capacity: 1.0 m^3
@@ -30,14 +31,14 @@ components:
   loamy_sand:
     type: fee_soil
     soil_name: loamy sand
-    phi: 22.30 deg              # +- 0.52
-    delta: 18.58 deg            # +- 0.22
-    cohesion: 0 kPa             # the dry loose sand is cohesionless
+    phi: 14.73 deg              # +- 0.50
+    delta: 18.21 deg            # +- 0.16
+    cohesion: 2.74 kPa          # +- 0.23 (the dry loose sand nearly cohesionless)
     density: 1700 kg/m^3        # held
     surcharge: 0
-    rake_offset: 10 deg
-    fill_relief: 0.444          # +- 0.006
-    fill_exponent: 8
+    rake_offset: 12.5 deg
+    fill_relief: 0.436          # +- 0.004
+    fill_exponent: 16
     width: 1.1 m
     capacity: 1.0 m^3
     terrain_x: [-2, 14]

@@ -423,7 +423,7 @@ def cmd_soil(args) -> int:
     except ValueError as exc:
         raise HydrasimError(f"soil not fitted on {', '.join(lg.name for lg in logs)}: {exc}") from None
     deg = math.degrees
-    print(f"soil by type on the statics of {', '.join(lg.name for lg in logs)} "
+    print(f"soil by type on the tip forces of {', '.join(lg.name for lg in logs)} "
           f"({fit.seconds:.1f} s; docs/soil.md)")
     print("  the rake offset and the fill relief (the cutting force's share lost with a full "
           "bucket): " + ("shared by the soil types (a type's digs never fill the bucket)"
@@ -447,7 +447,8 @@ def cmd_soil(args) -> int:
         return 0
     header = [f"soil fitted by hydrasim {hydrasim.__version__} on {now_iso()} from "
               f"{args.circuit} (sha256 {file_sha256(args.circuit)})",
-              "on the statics of: " + ", ".join(args.logs)]
+              "on the tip forces (inverse dynamics, less the cylinders' friction) of: "
+              + ", ".join(args.logs)]
     if len(fit.soils) > 1:
         # digs of several soils: a variant of the circuit with a soil model per type
         from hydrasim.result import atomic_write
@@ -818,7 +819,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: all cores)")
     me.add_argument("--plot", metavar="DIR", help="folder for metering.png")
     me.set_defaults(func=cmd_metering)
-    so = sub.add_parser("soil", help="fit the soil on digs' statics by soil type (the "
+    so = sub.add_parser("soil", help="fit the soil on digs' tip forces by soil type (the "
                         "logs' metas): strengths per soil, rake offset and fill relief "
                         "shared (no simulation)")
     so.add_argument("circuit", help="excavator circuit with an excavator_linkage (and a "
@@ -829,7 +830,7 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("-o", "--output", help="write the circuit with the fitted soil to this "
                     "new file (digs of one soil; default: only report)")
     so.add_argument("--plot", metavar="DIR", help="folder for soil_fit.png: each dig's "
-                    "statics against the fitted law")
+                    "tip force against the fitted law")
     so.set_defaults(func=cmd_soil)
     pl = sub.add_parser("plan", help="plan a dig: simulate candidate AutoDig digs, keep the "
                         "best by utility of volume, time and energy")

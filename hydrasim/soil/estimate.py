@@ -4,7 +4,7 @@ empirical lumped model to measured tip forces along the dig geometry
 (:mod:`hydrasim.soil.dig`).
 
 Analytical model: ``Psi = (phi, delta, c, gamma)``. What the linkage's
-inverse statics reads at the tip (without payload) is, per sample,
+inverse dynamics reads at the tip (without payload) is, per sample,
 the soil's cutting force plus the weight of the soil carried in the bucket::
 
     W_model = F_FEE(d, rho, V_s, alpha; Psi) (e_x(delta), e_z(delta), 0)
@@ -60,7 +60,7 @@ V_EPS = 0.02                                  # m/s: as the fee_soil component
 
 @njit(cache=True)
 def fee_wrench_jacobian(d, w, rho, vs, vq, alpha, vx, vz, pw, phi, delta, c, gam):
-    """Model wrench (n, 3) as the payload-free inverse statics reads it, and
+    """Model wrench (n, 3) as the payload-free inverse dynamics reads it, and
     its partials (n, 3, 4) with respect to Psi (see module docstring); ``d``
     the wedge's depth (the critical depth applied), ``vs`` the carried
     volume, ``vq`` the surcharge volume."""
@@ -124,7 +124,7 @@ def default_mask(geom, min_depth: float = 0.02, min_speed: float = MIN_SPEED) ->
 
 def model_wrench(geom, psi, mask=None, critical_depth: float = 0.0,
                  surcharge: float = 1.0) -> np.ndarray:
-    """(n, 3) wrench [N, N, N m] the payload-free inverse statics would read
+    """(n, 3) wrench [N, N, N m] the payload-free inverse dynamics would read
     for soil ``psi`` = (phi, delta, c, gamma) on the samples ``mask``, with
     the ``fee_soil`` component's ``critical_depth`` [m] (0: none) and
     ``surcharge`` share."""
@@ -164,7 +164,7 @@ class FEEFit:
         return model_wrench(geom, self.values, mask, self.critical_depth, self.surcharge)
 
     def predict(self, geom, mask=None) -> np.ndarray:
-        """Tip force magnitude [N] as the payload-free inverse statics reads
+        """Tip force magnitude [N] as the payload-free inverse dynamics reads
         it (soil force plus carried soil), comparable with ``geom.force``."""
         W = self.predict_wrench(geom, mask)
         return np.hypot(W[:, 0], W[:, 1])
@@ -400,7 +400,7 @@ def cross_validate(digs: dict, window: int = 300, fixed: dict | None = None,
     ``window`` usable samples (:func:`default_mask`) seen so far, then predict
     that whole dig. ``digs``: name -> DigGeometry, in the order dug. Error:
     mean absolute difference of the tip force magnitude (as the payload-free
-    inverse statics reads it) over the dig's usable samples. ``deep``: the
+    inverse dynamics reads it) over the dig's usable samples. ``deep``: the
     analytical model is the deep-cut law (:func:`fit_fee_deep`, no
     surcharge) instead of the plain FEE; ``rake``: the deep-cut law with the
     rake offset by its profile (:func:`fit_fee_rake`; the digs need their

@@ -128,7 +128,7 @@ class SoilsFit:
                 "fill_relief": f.fill_relief, "fill_exponent": f.fill_exponent}
 
     def predict_wrench(self, soil: str, geom, mask=None) -> np.ndarray:
-        """Tip wrench (fx, fz [N], moment [N m]) the payload-free statics would
+        """Tip wrench (fx, fz [N], moment [N m]) the payload-free inverse dynamics would
         read on ``geom`` in soil type ``soil``."""
         f = self.soils[soil]
         return model_wrench(geom, f.values, mask, f.rake_offset, f.fill_relief,
@@ -480,7 +480,7 @@ def variant_text(circuit, circuit_path: str, fit: SoilsFit, output: str,
 
 
 def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
-    """A PNG of each dig's tip force as the payload-free statics read it
+    """A PNG of each dig's tip force as the payload-free inverse dynamics read it
     against the fitted law of its soil type, over time: ``digs`` maps a dig's
     name to (soil type, DigGeometry). The samples the fit used (in the soil,
     moving) are marked. Returns ``path``."""
@@ -491,7 +491,7 @@ def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
     for ax, (name, (soil, g)) in zip(axes[:, 0], digs.items()):
         W = fit.predict_wrench(soil, g)
         used = E.default_mask(g)
-        ax.plot(g.t, g.force / 1e3, color="k", lw=2.2, alpha=0.35, label="log's statics")
+        ax.plot(g.t, g.force / 1e3, color="k", lw=2.2, alpha=0.35, label="log's tip force")
         ax.plot(g.t, np.hypot(W[:, 0], W[:, 1]) / 1e3, color="C0", lw=1.0,
                 label=f"fitted law ({soil})")
         ax.fill_between(g.t, 0, 1, where=used, color="C2", alpha=0.08,

@@ -332,7 +332,8 @@ def test_the_two_soil_circuit_replays_dig_2m_in_its_sand_better_than_the_pooled_
     fee_soil per soil type, fitted by type on the three digs): dig_2m runs in
     the loamy sand only, and every arm and bucket pressure replays closer
     than with the pooled soil (2026-12-18, datasheet hydraulics: NRMSE
-    5.8 / 9.8 / 7.9 / 7.8 -> 4.0 / 7.9 / 6.1 / 3.9 %)."""
+    5.8 / 9.8 / 7.9 / 7.8 -> 3.6 / 7.7 / 5.6 / 2.8 %; with the soil read by the
+    statics, before, 4.0 / 7.9 / 6.1 / 3.9 %)."""
     goal = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod")
     two = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_two_soils.yaml")
     pooled = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
