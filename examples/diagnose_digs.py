@@ -198,7 +198,7 @@ def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
     t0 = time.perf_counter()
     fit, line = soil_by_type(circuit, digs, hold[0])
     print(f"soil by type on the tip forces of {' and '.join(fit_names)} ({fit.seconds:.1f} s), the "
-          f"law {'shared' if fit.shared else 'of each type'}; force RMS {fit.rms / 1e3:.1f} kN")
+          f"law {'shared' if fit.shared else 'of each type, a fill relief borrowed' if fit.borrowed else 'of each type'}; force RMS {fit.rms / 1e3:.1f} kN")
     for name, sf in fit.soils.items():
         v = sf.values
         print(f"  {name}: phi {math.degrees(v[0]):.1f} deg, delta {math.degrees(v[1]):.1f} deg, "

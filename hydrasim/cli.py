@@ -425,10 +425,16 @@ def cmd_soil(args) -> int:
     deg = math.degrees
     print(f"soil by type on the tip forces of {', '.join(lg.name for lg in logs)} "
           f"({fit.seconds:.1f} s; docs/soil.md)")
+    if fit.shared and len(fit.soils) > 1:
+        law = "shared by the soil types (no type's digs fill the bucket)"
+    elif fit.borrowed:
+        law = ("each soil type its own; " + ", ".join(
+            f"the {s} borrows the fill relief of the {' and '.join(f.fill_from)} (its bucket "
+            "never fills)" for s, f in fit.soils.items() if f.fill_from))
+    else:
+        law = "each soil type its own"
     print("  the rake offset and the fill relief (the cutting force's share lost with a full "
-          "bucket): " + ("shared by the soil types (a type's digs never fill the bucket)"
-                         if fit.shared and len(fit.soils) > 1 else "each soil type its own")
-          + f"; force RMS {fit.rms / 1e3:.2f} kN")
+          f"bucket): {law}; force RMS {fit.rms / 1e3:.2f} kN")
     print("  | soil type | digs | phi [deg] | delta [deg] | cohesion [kPa] | density [kg/m^3] "
           "| rake offset [deg] | fill relief | fill exponent | samples | force RMS [kN] |")
     for name, sf in fit.soils.items():
@@ -436,7 +442,8 @@ def cmd_soil(args) -> int:
         print(f"  | {name or '(not named)'} | {', '.join(lg.name for lg in groups[name])} | "
               f"{deg(v[0]):.1f} +- {deg(e[0]):.1f} | {deg(v[1]):.1f} +- {deg(e[1]):.1f} | "
               f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | "
-              f"{deg(sf.rake_offset):.1f} | {sf.fill_relief:.3f} +- {sf.fill_relief_std:.3f} | "
+              f"{deg(sf.rake_offset):.1f} | {sf.fill_relief:.3f} "
+              f"{'(borrowed)' if sf.fill_from else f'+- {sf.fill_relief_std:.3f}'} | "
               f"{sf.fill_exponent:g} | {sf.n} | {sf.rms / 1e3:.2f} |")
     if args.plot:
         import os

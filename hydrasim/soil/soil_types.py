@@ -19,8 +19,9 @@ groups digs by the soil they name and fits, together:
   weight (``gamma V_held payload_wrench``, as :mod:`hydrasim.soil.estimate`).
 
 A type whose digs never fill the bucket (a shallow dig) cannot tell its fill
-relief: then the law is shared, fitted on every type's digs together
-(``share="auto"``, :func:`fit_fee_soils`).
+relief: it then borrows the fill relief (k and n) of the types whose digs
+fill it, and fits its own strength and rake offset (``share="auto"``,
+:func:`fit_fee_soils`); when no type's bucket fills, one law is shared.
 
 Why: with the three field digs fitted per soil the law of the 1 m dig is the
 plain FEE depth law (no critical depth) with the force halving over the last
@@ -105,6 +106,7 @@ class SoilFit:
     fill_relief_std: float = 0.0
     fill_exponent: float = 8.0      # n [1]
     critical_depth: float = 0.0     # [m], held (0: none)
+    fill_from: tuple = ()           # the types whose fill relief it borrowed (none: its own)
 
 
 
@@ -136,9 +138,16 @@ class SoilsFit:
 
     def law_text(self, soil: str) -> str:
         f = self.soils[soil]
-        return (f"rake offset {math.degrees(f.rake_offset):.1f} deg, fill relief "
-                f"{f.fill_relief:.3f} +- {f.fill_relief_std:.3f}, fill exponent "
-                f"{f.fill_exponent:g}")
+        k = (f"{f.fill_relief:.3f} (borrowed from the {' and '.join(f.fill_from)}: this "
+             "type's bucket never fills)"
+             if f.fill_from else f"{f.fill_relief:.3f} +- {f.fill_relief_std:.3f}")
+        return (f"rake offset {math.degrees(f.rake_offset):.1f} deg, fill relief {k}, fill "
+                f"exponent {f.fill_exponent:g}")
+
+    @property
+    def borrowed(self) -> bool:
+        """Whether a type borrowed its fill relief from others."""
+        return any(f.fill_from for f in self.soils.values())
 
 
 def _prepared(geom, mask, offset, critical_depth):
@@ -169,8 +178,10 @@ def model_wrench(geom, psi, mask=None, rake_offset=0.0, fill_relief=0.0, fill_ex
 
 
 def _fit_at(job):
-    """Per-soil Psi and the shared fill relief at one (offset, exponent)."""
-    geoms, masks, offset, exponent, gamma, critical_depth, starts, seed = job
+    """Per-soil Psi and the shared fill relief at one (offset, exponent); the
+    fill relief held at ``fixed`` where given."""
+    geoms, masks, offset, exponent, gamma, critical_depth, starts, seed, fixed = job
+    nk = 1 if fixed is None else 0
     prep = [_prepared(g, m, offset, critical_depth) for g, m in zip(geoms, masks)]
     ns = len(prep)
     weights = np.array([1.0, 1.0, 1.0 / E.MOMENT_ARM])
@@ -180,7 +191,7 @@ def _fit_at(job):
     sc = E._SCALE[:3]
 
     def unpack(x):
-        return x[:-1].reshape(ns, 3) * sc, x[-1]
+        return x[:3 * ns].reshape(ns, 3) * sc, (x[-1] if nk else fixed)
 
     def res_jac(x):
         psi, k = unpack(x)
@@ -189,10 +200,11 @@ def _fit_at(job):
             Wc, Jc, Wp = _cut_and_pay(geo, w, *psi[i], gamma)
             f = (1.0 - k * u)[:, None]
             rs.append(((f * Wc + Wp - meas) * weights).ravel() / scale)
-            J = np.zeros((len(u), 3, 3 * ns + 1))
+            J = np.zeros((len(u), 3, 3 * ns + nk))
             J[:, :, 3 * i:3 * i + 3] = f[:, :, None] * Jc * sc
-            J[:, :, -1] = -u[:, None] * Wc
-            rows.append((J * weights[None, :, None]).reshape(-1, 3 * ns + 1) / scale)
+            if nk:
+                J[:, :, -1] = -u[:, None] * Wc
+            rows.append((J * weights[None, :, None]).reshape(-1, 3 * ns + nk) / scale)
         return np.concatenate(rs), np.vstack(rows)
 
     cache = {}
@@ -209,8 +221,8 @@ def _fit_at(job):
         return cache[x.tobytes()][1]
 
     lo1, hi1 = E.BOUNDS[0][:3] / sc, E.BOUNDS[1][:3] / sc
-    lo = np.concatenate([np.tile(lo1, ns), [0.0]])
-    hi = np.concatenate([np.tile(hi1, ns), [FILL_MAX]])
+    lo = np.concatenate([np.tile(lo1, ns), [0.0] * nk])
+    hi = np.concatenate([np.tile(hi1, ns), [FILL_MAX] * nk])
     pts = qmc.scale(qmc.LatinHypercube(d=len(lo), seed=seed).random(starts), lo, hi)
     cost = [float(np.sum(res(p) ** 2)) for p in pts]
     best = None
@@ -221,7 +233,7 @@ def _fit_at(job):
             best = sol
     r = best.fun * scale
     J = jac(best.x) * scale
-    J[:, :-1] /= np.tile(sc, ns)
+    J[:, :3 * ns] /= np.tile(sc, ns)
     s2 = float(r @ r) / max(r.size - len(lo), 1)
     try:
         std = np.sqrt(np.maximum(np.diag(s2 * np.linalg.inv(J.T @ J)), 0.0))
@@ -238,7 +250,8 @@ def _fit_at(job):
                            np.array([*std[3 * i:3 * i + 3], 0.0]),
                            float(np.sqrt(np.mean(rf ** 2))), n))
     allf = r.reshape(-1, 3)[:, :2]
-    return offset, exponent, per, float(k), float(std[-1]), float(np.sqrt(np.mean(allf ** 2)))
+    return (offset, exponent, per, float(k), float(std[-1]) if nk else 0.0,
+            float(np.sqrt(np.mean(allf ** 2))))
 
 
 def fills(geom, mask=None) -> bool:
@@ -252,7 +265,7 @@ def fills(geom, mask=None) -> bool:
 def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
                   grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
                   critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
-                  workers: int | None = None, share="auto") -> SoilsFit:
+                  workers: int | None = None, share="auto", fill=None) -> SoilsFit:
     """Fit the fill relief to digs grouped by soil type (see the module
     docstring). ``geoms``: soil type -> DigGeometry (digs of one type
     concatenated, :meth:`DigGeometry.concat`; each needs its
@@ -262,14 +275,23 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     ``critical_depth`` [m] held (0: none). ``share``: True, one rake offset
     and fill relief for every type; False, each type its own; "auto" (the
     default): each its own when every type's digs fill the bucket
-    (:func:`fills`), else shared (a type whose bucket never comes full cannot
-    tell its fill relief, and borrows the law the others' digs tell). The
-    profile's points run in ``workers`` processes (default every core; 1:
-    here; the answer is the same)."""
+    (:func:`fills`); where some do and some do not, the types whose bucket
+    never comes full (they cannot tell their fill relief) borrow the fill
+    relief the others' digs tell (fitted on them together) and fit their own
+    strength and rake offset; where none does, one law shared. ``fill``: ``(k,
+    n, from)`` holds the fill relief at k with exponent n (``from``: the
+    types it came from). The profile's points run in ``workers`` processes
+    (default every core; 1: here; the answer is the same)."""
     t0 = time.perf_counter()
     masks = masks or {}
-    if share == "auto":
-        share = not all(fills(g, masks.get(s)) for s, g in geoms.items())
+    if share == "auto" and len(geoms) > 1:
+        full = [s for s, g in geoms.items() if fills(g, masks.get(s))]
+        if full and len(full) < len(geoms):
+            return _borrowing(geoms, masks, full, gamma, grid, exponents, refine,
+                              critical_depth, starts, seed, workers, t0)
+        share = not full
+    elif share == "auto":
+        share = True
     if not share and len(geoms) > 1:
         parts = {s: fit_fee_soils({s: g}, {s: masks[s]} if s in masks else None, gamma, grid,
                                   exponents, refine, critical_depth, starts, seed, workers,
@@ -296,8 +318,12 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     workers = workers or os.cpu_count() or 1
     results = {}
 
+    if fill is not None:
+        exponents = (float(fill[1]),)
+
     def run(points, pool):
-        jobs = [(gs, ms, math.radians(o), float(n), gamma, critical_depth, starts, seed)
+        jobs = [(gs, ms, math.radians(o), float(n), gamma, critical_depth, starts, seed,
+                 None if fill is None else float(fill[0]))
                 for o, n in points if (float(o), float(n)) not in results]
         done = pool.map(_fit_at, jobs) if pool else map(_fit_at, jobs)
         for out in done:
@@ -316,8 +342,38 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     for f in per:
         f.rake_offset, f.fill_relief, f.fill_relief_std = offset, k, k_std
         f.fill_exponent, f.critical_depth = n, critical_depth
+        f.fill_from = tuple(fill[2]) if fill is not None else ()
     return SoilsFit(dict(zip(names, per)), bool(share) or len(names) == 1, rms,
                     time.perf_counter() - t0, {kk: v[-1] for kk, v in results.items()})
+
+
+def _borrowing(geoms, masks, full, gamma, grid, exponents, refine, critical_depth, starts,
+               seed, workers, t0) -> SoilsFit:
+    """``share="auto"`` with some types' buckets full and some never: each
+    full type its own law; the fill relief of the full types (their own, or
+    shared by them where there are several) held for each of the others,
+    which fit their strength and rake offset alone."""
+    common = (gamma, grid, exponents, refine, critical_depth, starts, seed, workers)
+    sub = lambda names: {s: masks[s] for s in names if s in masks} or None  # noqa: E731
+    own = fit_fee_soils({s: geoms[s] for s in full}, sub(full), *common,
+                        share=len(full) == 1)
+    law = own if len(full) == 1 else fit_fee_soils({s: geoms[s] for s in full}, sub(full),
+                                                   *common, share=True)
+    ref = next(iter(law.soils.values()))
+    soils = dict(own.soils)
+    profile = dict(own.profile) if len(full) > 1 else \
+        {(full[0],) + k: v for k, v in own.profile.items()}
+    for s in geoms:
+        if s in soils:
+            continue
+        part = fit_fee_soils({s: geoms[s]}, sub([s]), *common, share=True,
+                             fill=(ref.fill_relief, ref.fill_exponent, full))
+        soils[s] = part.soils[s]
+        profile.update({(s,) + k: v for k, v in part.profile.items()})
+    soils = {s: soils[s] for s in geoms}
+    n = sum(f.n for f in soils.values())
+    rms = math.sqrt(sum(f.rms ** 2 * f.n for f in soils.values()) / n)
+    return SoilsFit(soils, False, rms, time.perf_counter() - t0, profile)
 
 
 def geometries_by_soil(machine, logs, made: dict | None = None) -> dict:
@@ -450,7 +506,9 @@ def variant_text(circuit, circuit_path: str, fit: SoilsFit, output: str,
             elif key == "density":
                 note = "   # held"
             elif key == "fill_relief":
-                note = f"   # +- {f.fill_relief_std:.2g}"
+                note = (f"   # borrowed from the {' and '.join(f.fill_from)} (this type's "
+                        "bucket never fills)"
+                        if f.fill_from else f"   # +- {f.fill_relief_std:.2g}")
             lines.append(f"    {key}: {v}{note}")
         lines += [f"    {k}: {_flow(v)}" for k, v in keep.items()]
     inputs, outputs = {}, {}
@@ -501,7 +559,9 @@ def plot_fit(fit: SoilsFit, digs: dict, path: str) -> str:
                      f"(its type's samples); {fit.law_text(soil)}", fontsize=9)
         ax.legend(fontsize=8, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle("soil by type, the law " + ("shared" if fit.shared else "each type's own"),
+    fig.suptitle("soil by type, the law " + ("shared" if fit.shared else
+                                             "each type's own, a fill relief borrowed"
+                                             if fit.borrowed else "each type's own"),
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -105,15 +105,37 @@ def test_recovers_two_soils_and_the_shared_fill_law(machine, logs):
     assert plain_rms > 1.2 * fit.rms
 
 
-def test_a_soil_whose_bucket_never_fills_borrows_the_law(machine, logs):
+def test_a_soil_whose_bucket_never_fills_borrows_only_the_fill_relief(machine, logs):
     """The shallow dig never fills its bucket (0.84 of it): it cannot tell its
-    fill relief, so with another type beside it the law is shared."""
+    fill relief, so beside a type whose bucket fills it borrows that type's
+    fill relief and exponent and fits its own strength and rake offset.
+    Synthetic: soil A along the shallow dig with a rake offset of 30 deg,
+    soil B along the 2 m dig with 12.5 deg, one bucket's fill law, 5 % noise:
+    A finds its own offset (measured 30.0 deg), the relief it borrowed is
+    B's, its phi, delta and c within 10 % (3, 1.5 and 8 %); the law shared
+    with B puts both offsets at 17.5 deg, A's phi 70 % and c 290 % off, and
+    fits worse (force RMS 5.18 against 4.76 kN)."""
     shallow = from_log(machine, logs["dig_surface"])
     deep = from_log(machine, logs["dig_2m"])
     assert not T.fills(shallow) and T.fills(deep)
-    fit = T.fit_fee_soils({"a": shallow, "b": deep}, grid=(10.0, 20.0), exponents=(8.0,),
-                          workers=2)
-    assert fit.shared and fit.soils["a"].fill_relief == fit.soils["b"].fill_relief > 0.2
+    a_offset = math.radians(30.0)
+    digs = {"a": noisy(shallow, T.model_wrench(shallow, SOIL_A, None, a_offset, RELIEF,
+                                               EXPONENT), 4),
+            "b": _synthetic(deep, SOIL_B, 5)}
+    fit = T.fit_fee_soils(digs, grid=(10.0, 20.0, 30.0), exponents=(8.0, 16.0), workers=2)
+    a, b = fit.soils["a"], fit.soils["b"]
+    assert not fit.shared and fit.borrowed
+    assert a.fill_from == ("b",) and b.fill_from == ()
+    assert a.fill_relief == b.fill_relief and a.fill_exponent == b.fill_exponent == EXPONENT
+    assert a.fill_relief_std == 0.0 and b.fill_relief == pytest.approx(RELIEF, rel=0.10)
+    assert math.degrees(a.rake_offset) == pytest.approx(30.0, abs=2.5)
+    assert math.degrees(b.rake_offset) == pytest.approx(12.5, abs=2.5)
+    assert (np.abs(a.values - SOIL_A)[:3] / SOIL_A[:3]).max() < 0.10
+    assert "borrowed from the b" in fit.law_text("a")
+    shared = T.fit_fee_soils(digs, grid=(10.0, 20.0, 30.0), exponents=(8.0, 16.0), workers=2,
+                             share=True)
+    assert shared.soils["a"].rake_offset == shared.soils["b"].rake_offset
+    assert shared.rms > fit.rms
 
 
 def test_a_log_that_never_digs_is_refused(machine):
