@@ -227,12 +227,9 @@ def _spool(t, cmd, valve) -> np.ndarray:
     if len(t) < 2:
         return ref.copy()
     x[0] = ref[0]
-    if wn <= 0:
-        tau = valve["time_constant"]
-        for k in range(1, len(t)):
-            a = math.exp(-(t[k] - t[k - 1]) / tau)
-            x[k] = ref[k - 1] + (x[k - 1] - ref[k - 1]) * a
-        return x
+    if wn <= 0:         # the command as the model plays it: linear between samples
+        from hydrasim.compare import first_order_lag
+        return first_order_lag(t, ref, valve["time_constant"])
     zeta, xk, vk = valve["damping"], ref[0], 0.0
     for k in range(1, len(t)):
         h = t[k] - t[k - 1]

@@ -79,7 +79,7 @@ def test_an_over_running_load_is_left_out(tmp_path):
 def test_the_field_valves_meter_near_their_datasheet():
     """The seven field logs through the excavator circuit: every bin of 50 or
     more samples of the boom's, arm's and bucket's meter-in edges reads
-    within 20 % of the datasheet's table (2026-12-18: 0.83-0.97 over 18
+    within 20 % of the datasheet's table (2026-12-18: 0.84-0.97 over 18
     bins), the digs' part strokes included; the supply is the pump's gauge,
     the travel the linkage's cylinder length."""
     logs = [read_log(FIELD / f"{n}.csv") for n in
