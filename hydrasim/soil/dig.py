@@ -185,10 +185,13 @@ def rake_angle(bucket_abs, tooth_angle=0.0, rake_offset=0.0):
 
 def swept_volume(t, depth, speed, width, capacity):
     """V_s along a dig: ``dV/dt = w d |v| (1 - V/cap)``, exact per sample
-    interval for a rate held over it."""
+    interval for a rate held over it (an interval whose rate a gap in the log
+    leaves unknown adds nothing)."""
     v = np.zeros(len(t))
     for k in range(1, len(t)):
         rate = width * depth[k - 1] * speed[k - 1] / capacity
+        if not math.isfinite(rate):
+            rate = 0.0
         v[k] = capacity - (capacity - v[k - 1]) * math.exp(-rate * (t[k] - t[k - 1]))
     return v
 

@@ -118,8 +118,13 @@ def _arrays(geom, mask, critical_depth=0.0, surcharge=1.0):
 
 
 def default_mask(geom, min_depth: float = 0.02, min_speed: float = MIN_SPEED) -> np.ndarray:
-    """Samples an estimator uses: tip in the soil and moving."""
-    return geom.in_soil(min_depth) & (geom.speed > min_speed)
+    """Samples an estimator uses: tip in the soil and moving, its wrench read
+    (a gap left in a log leaves the wrench, and the rates the inverse
+    dynamics take over their window, unread)."""
+    read = np.isfinite(geom.fx) & np.isfinite(geom.fz) & np.isfinite(geom.moment)
+    if geom.payload_wrench is not None:
+        read &= np.all(np.isfinite(geom.payload_wrench), axis=1)
+    return geom.in_soil(min_depth) & (geom.speed > min_speed) & read
 
 
 def model_wrench(geom, psi, mask=None, critical_depth: float = 0.0,

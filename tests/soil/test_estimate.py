@@ -118,6 +118,26 @@ def test_the_soil_read_from_a_simulated_dig_is_the_soil_component_s_force():
     assert statics > 3 * dynamics, (statics, dynamics)
 
 
+def test_a_gap_in_a_log_leaves_its_samples_out_of_the_fit(machine):
+    """A log's gap (samples left NaN: an angle and a pressure here) is not
+    read into the soil: the inverse dynamics leave the samples within the
+    rates' window unread, the estimator's samples leave them out, and the
+    fit on the rest is finite and close to the fit of the whole log."""
+    log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    gap = copy.deepcopy(log)
+    k = int(np.argmin(np.abs(log.t - 4.5)))              # in the drag
+    gap.columns["arm.angle"][k] = np.nan
+    gap.columns["bucket_cyl.p_cap"][k + 30] = np.nan
+    whole, holed = from_log(machine, log), from_log(machine, gap)
+    unread = ~np.isfinite(holed.fx)
+    assert unread[k] and unread[k + 30] and 2 <= unread.sum() <= 2 * 11
+    m = E.default_mask(holed)
+    assert not m[unread].any() and m.sum() >= E.default_mask(whole).sum() - unread.sum()
+    a = E.fit_fee(whole, surcharge=0.0, fixed={"gamma": 1700.0}, starts=4)
+    b = E.fit_fee(holed, surcharge=0.0, fixed={"gamma": 1700.0}, starts=4)
+    assert np.all(np.isfinite(b.values)) and b.rms == pytest.approx(a.rms, rel=0.05)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_recovers_all_four_soil_parameters(dig, seed):
     """The issue's test: phi, delta, c, gamma within 10 % from 300 samples."""
