@@ -147,23 +147,18 @@ def tip_wrench(lk: Linkage, q, F_cyl, payload: float = 0.0, qd=None, qdd=None) -
     return -np.linalg.solve(np.vstack([Jt, np.ones(3)]).T, rhs)
 
 
-def from_log(lk: Linkage, log, cylinders: dict, payload: float = 0.0, tooth_angle: float = 0.0,
-             forces=None):
-    """Tip wrench and pin forces over a log. ``cylinders``: for 'boom', 'arm',
-    'bucket': (area_cap, area_rod, count) [m^2]; gauge pressures from the
-    columns ``<j>_cyl.p_cap`` / ``p_rod``, angles from ``<j>.angle``.
-    ``forces`` (n, 3) [N]: the cylinders' net forces on the linkage instead of
-    the pressures' (e.g. less their friction)."""
+def from_log(lk: Linkage, log, cylinders: dict, payload: float = 0.0, tooth_angle: float = 0.0):
+    """Tip wrench and pin forces over a log by the statics (inertia and
+    friction left out; :func:`hydrasim.soil.dig.from_log` reads the tip wrench
+    by the inverse dynamics). ``cylinders``: for 'boom', 'arm', 'bucket':
+    (area_cap, area_rod, count) [m^2]; gauge pressures from the columns
+    ``<j>_cyl.p_cap`` / ``p_rod``, angles from ``<j>.angle``."""
     n = len(log.t)
     out = {k: np.full(n, np.nan) for k in ("Fx", "Fz", "M", "F_t", "F_n", "B0", "B1", "B2")}
     joints = ("boom", "arm", "bucket")
     q = np.column_stack([log.column(f"{j}.angle") for j in joints])
-    if forces is not None:
-        F = np.asarray(forces, float)
-    else:
-        F = np.column_stack([cylinder_forces(log.column(f"{j}_cyl.p_cap"),
-                                             log.column(f"{j}_cyl.p_rod"), *cylinders[j])
-                             for j in joints])
+    F = np.column_stack([cylinder_forces(log.column(f"{j}_cyl.p_cap"), log.column(f"{j}_cyl.p_rod"),
+                                         *cylinders[j]) for j in joints])
     for k in range(n):
         if not (np.all(np.isfinite(q[k])) and np.all(np.isfinite(F[k]))):
             continue

@@ -197,44 +197,45 @@ def swept_volume(t, depth, speed, width, capacity):
 
 
 RATE_WINDOW = 0.1      # [s] the Savitzky-Golay window of the joint rates
+SPEED_WINDOW = 0.05    # [s] that of the cylinders' speeds (their friction)
+
+
+def _derivatives(t, y, window_s, derivs):
+    """The derivatives ``derivs`` of ``y`` (along its first axis) by a
+    quadratic Savitzky-Golay fit over ``window_s`` [s]; zeros where the log is
+    shorter than the window."""
+    from scipy.signal import savgol_filter
+    n = len(t)
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+    window = max(5, int(round(window_s / dt)) | 1)
+    if n < window:
+        return [np.zeros_like(y) for _ in derivs]
+    return [savgol_filter(y, window, 2, deriv=d, delta=dt, axis=0) for d in derivs]
 
 
 def joint_rates(t, q) -> tuple[np.ndarray, np.ndarray]:
     """Joint rates [rad/s] and accelerations [rad/s^2] (n, 3) of the angles
-    ``q`` (n, 3) sampled at ``t``: a quadratic Savitzky-Golay fit over
-    :data:`RATE_WINDOW` (it passes the oil columns' 3-10 Hz ringing, which the
-    acceleration must see; a log too short for the window gets zero rates)."""
-    from scipy.signal import savgol_filter
-    n = len(t)
-    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
-    window = max(5, int(round(RATE_WINDOW / dt)) | 1)
-    if n < window:
-        return np.zeros_like(q), np.zeros_like(q)
-    return (savgol_filter(q, window, 2, deriv=1, delta=dt, axis=0),
-            savgol_filter(q, window, 2, deriv=2, delta=dt, axis=0))
+    ``q`` (n, 3) sampled at ``t`` over :data:`RATE_WINDOW` (it passes the oil
+    columns' 3-10 Hz ringing, which the acceleration must see)."""
+    qd, qdd = _derivatives(t, np.asarray(q, float), RATE_WINDOW, (1, 2))
+    return qd, qdd
 
 
 def cylinder_friction(machine: Machine, t, lengths) -> np.ndarray:
     """(n, 3) [N]: the friction the cylinders of each joint oppose their
-    measured motion with (``lengths`` (n, 3) pin to pin [m]; the speed by a
-    50 ms Savitzky-Golay derivative, the law of :attr:`Machine.friction`,
-    times the joint's cylinder count)."""
-    from scipy.signal import savgol_filter
+    measured motion with (``lengths`` (n, 3) pin to pin [m], their speed over
+    :data:`SPEED_WINDOW`; the law of :attr:`Machine.friction`, times the
+    joint's cylinder count)."""
     from hydrasim.components.cylinders import friction_force
     out = np.zeros((len(t), len(JOINTS)))
-    if not machine.friction or len(t) < 2:
+    if not machine.friction:
         return out
-    dt = float(np.median(np.diff(t)))
-    window = max(5, int(round(0.05 / dt)) | 1)
-    if len(t) < window:
-        return out
+    (v,) = _derivatives(t, np.asarray(lengths, float), SPEED_WINDOW, (1,))
     for k, j in enumerate(JOINTS):
         law = machine.friction.get(j)
-        if law is None:
-            continue
-        v = savgol_filter(lengths[:, k], window, 2, deriv=1, delta=dt)
-        count = machine.cylinders[j][2]
-        out[:, k] = count * np.array([friction_force(vi, *law) for vi in v])
+        if law is not None:
+            count = machine.cylinders[j][2]
+            out[:, k] = count * np.array([friction_force(vi, *law) for vi in v[:, k]])
     return out
 
 
