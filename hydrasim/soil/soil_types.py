@@ -295,12 +295,9 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     if not share and len(geoms) > 1:
         parts = {s: fit_fee_soils({s: g}, {s: masks[s]} if s in masks else None, gamma, grid,
                                   exponents, refine, critical_depth, starts, seed, workers,
-                                  share=True) for s, g in geoms.items()}
-        soils = {s: p.soils[s] for s, p in parts.items()}
-        n = sum(f.n for f in soils.values())
-        rms = math.sqrt(sum(f.rms ** 2 * f.n for f in soils.values()) / n)
-        return SoilsFit(soils, False, rms, time.perf_counter() - t0,
-                        {(s,) + k: v for s, p in parts.items() for k, v in p.profile.items()})
+                                  share=True, fill=fill) for s, g in geoms.items()}
+        return _each_own({s: p.soils[s] for s, p in parts.items()}, t0,
+                         {(s,) + k: v for s, p in parts.items() for k, v in p.profile.items()})
     names = list(geoms)
     if not names:
         raise ValueError("no digs to fit the soil on")
@@ -354,7 +351,10 @@ def _borrowing(geoms, masks, full, gamma, grid, exponents, refine, critical_dept
     shared by them where there are several) held for each of the others,
     which fit their strength and rake offset alone."""
     common = (gamma, grid, exponents, refine, critical_depth, starts, seed, workers)
-    sub = lambda names: {s: masks[s] for s in names if s in masks} or None  # noqa: E731
+
+    def sub(names):
+        return {s: masks[s] for s in names if s in masks} or None
+
     own = fit_fee_soils({s: geoms[s] for s in full}, sub(full), *common,
                         share=len(full) == 1)
     law = own if len(full) == 1 else fit_fee_soils({s: geoms[s] for s in full}, sub(full),
@@ -370,7 +370,12 @@ def _borrowing(geoms, masks, full, gamma, grid, exponents, refine, critical_dept
                              fill=(ref.fill_relief, ref.fill_exponent, full))
         soils[s] = part.soils[s]
         profile.update({(s,) + k: v for k, v in part.profile.items()})
-    soils = {s: soils[s] for s in geoms}
+    return _each_own({s: soils[s] for s in geoms}, t0, profile)
+
+
+def _each_own(soils: dict, t0: float, profile: dict) -> SoilsFit:
+    """Soil types fitted each alone, as one fit (its force RMS over all their
+    samples)."""
     n = sum(f.n for f in soils.values())
     rms = math.sqrt(sum(f.rms ** 2 * f.n for f in soils.values()) / n)
     return SoilsFit(soils, False, rms, time.perf_counter() - t0, profile)
