@@ -7,7 +7,7 @@ from numba import njit
 
 from hydrasim.components.base import (HYDRAULIC, TRANSLATIONAL, Component, Output, Param, Port,
                                       State, register)
-from hydrasim.numerics import end_stop_force, smooth_pos
+from hydrasim.numerics import end_stop_force, smooth_clip, smooth_pos
 
 
 @njit(cache=True)
@@ -72,7 +72,17 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     else:
         f_fric = friction_force(v, b, f_c, f_s, v_s, v_eps)
     f_stop = end_stop_force(x, v, 0.0, stroke, k_stop, c_stop, eps_x)
-    w[m + 2] += f_hyd - f_fric + f_stop
+    f_cush = 0.0
+    l_c = P[19]
+    if l_c > 0.0:                            # end cushions: the closing chamber's outflow throttled
+        k_lo, k_hi = P[20], P[21]
+        fade = 0.1 * l_c
+        w_lo = smooth_clip((l_c - x) / fade, 0.0, 1.0, 0.05)
+        w_hi = smooth_clip((x - (stroke - l_c)) / fade, 0.0, 1.0, 0.05)
+        v_lo = smooth_pos(-v, 1e-4)
+        v_hi = smooth_pos(v, 1e-4)
+        f_cush = w_lo * k_lo * v_lo * v_lo - w_hi * k_hi * v_hi * v_hi
+    w[m + 2] += f_hyd - f_fric + f_stop + f_cush
     w[m + 3] += m_p
     w[o] = p_a
     w[o + 1] = p_b
@@ -83,6 +93,7 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     w[o + 6] = f_stop
     w[o + 7] = a_a * v + q_leak
     w[o + 8] = a_b * v + q_leak
+    w[o + 9] = f_cush
 
 
 @register
@@ -105,7 +116,8 @@ class Cylinder(Component):
     [m/s] (1e-3); ``bristle_stiffness`` sigma0 [N/m] (0: the smoothed law
     below; > 0: the LuGre stick-slip law) and ``bristle_damping`` sigma1
     [N s/m] (0); ``leakage`` [m^3/(s Pa)]; ``end_stop_stiffness`` [N/m]
-    (1e9), ``end_stop_damping`` [N s/m] (1e6); ``ambient_pressure`` [Pa abs]
+    (1e9), ``end_stop_damping`` [N s/m] (1e6); ``cushion_length`` [m] (0:
+    no cushions) and ``cushion_area`` C_d a [m^2] (2e-5); ``ambient_pressure`` [Pa abs]
     on the rod's outer face (101325; 0 for a gauge-pressure model);
     ``x_init`` [m]; ``p_A_init``, ``p_B_init`` [Pa].
     Equations::
@@ -125,11 +137,17 @@ class Cylinder(Component):
         presliding deflection z = F / sigma0 and no creep)
         F_stop = max(k_s d + c_s d/(d + eps) v_in, 0)   per stop (x < 0, x > L), pushing
                  only; d penetration, v_in speed into the stop (damped both ways)
+        with ``cushion_length`` L_c > 0, end cushions (the outflow of the chamber
+        that closes is throttled through C_d a over the last L_c of travel,
+        quasi-static: the cushion's own volume left out):
+        F_cush = w_A rho A_A^3 v_in^2 / (2 (C_d a)^2) - w_B rho A_B^3 v_in^2 / (2 (C_d a)^2)
+                 (w_A, w_B: 0 outside, 1 within the zone, faded in over its first tenth;
+                 v_in the speed towards that end; the port pressures do not see it)
 
     ``chamber_volumes`` (true; false: the piston is incompressible and the
     nodes at A and B need a volume of their own, as Hopsan's Q-type cylinder).
     Outputs: ``p_cap``, ``p_rod`` [Pa], ``x`` [m], ``v`` [m/s],
-    ``force_hydraulic``, ``force_friction``, ``force_end_stop`` [N],
+    ``force_hydraulic``, ``force_friction``, ``force_end_stop``, ``force_cushion`` [N],
     ``q_cap`` (into A), ``q_rod`` (out of B) [m^3/s].
     """
     type_name = "cylinder"
@@ -157,6 +175,11 @@ class Cylinder(Component):
               Param("leakage", "m^3/s/Pa", 0.0, "internal leakage A-B", "nonnegative"),
               Param("end_stop_stiffness", "N/m", 1e9, "end-stop stiffness", "positive"),
               Param("end_stop_damping", "N*s/m", 1e6, "end-stop damping", "nonnegative"),
+              Param("cushion_length", "m", 0.0, "end cushions: the last travel before each "
+                    "stop over which the closing chamber's outflow is throttled (0: none)",
+                    "nonnegative"),
+              Param("cushion_area", "m^2", 2e-5, "the cushions' throttle, effective area "
+                    "C_d a", "positive"),
               Param("ambient_pressure", "Pa", 101325.0, "pressure on the rod face", "nonnegative"),
               Param("chamber_volumes", "", True, "chambers add their volume to the A and B "
                     "nodes (false: incompressible piston, the volume comes from connected "
@@ -169,7 +192,8 @@ class Cylinder(Component):
                Output("force_hydraulic", "N"), Output("force_friction", "N"),
                Output("force_end_stop", "N"),
                Output("q_cap", "m^3/s", "flow into the cap-side port A"),
-               Output("q_rod", "m^3/s", "flow out of the rod-side port B"))
+               Output("q_rod", "m^3/s", "flow out of the rod-side port B"),
+               Output("force_cushion", "N", "end cushions' force on the rod"))
     kernel = cylinder_kernel
     capacitive = ("A", "B")
 
@@ -251,4 +275,12 @@ class Cylinder(Component):
                 self["piston_mass"], b, f_c, f_s, v_s, v_eps, self["leakage"],
                 self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
                 a_face, 1.0 if self["chamber_volumes"] else 0.0,
-                self["bristle_stiffness"], self["bristle_damping"]]
+                self["bristle_stiffness"], self["bristle_damping"], self["cushion_length"],
+                *self._cushion_gains(fluid)]
+
+    def _cushion_gains(self, fluid) -> tuple[float, float]:
+        """rho A^3 / (2 (C_d a)^2) at the retracting (cap) and the extending
+        (rod) end [N s^2/m^2]."""
+        a_a, a_b, _ = self.areas()
+        k = fluid.density / (2.0 * self["cushion_area"] ** 2)
+        return k * a_a ** 3, k * a_b ** 3

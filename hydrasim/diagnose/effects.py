@@ -12,6 +12,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | coulomb_friction | each cylinder | ``coulomb_friction`` [N] (Stribeck peak = Coulomb) |
 | viscous_friction | each cylinder | ``viscous_friction`` [N s/m] |
 | internal_leakage | each cylinder | ``leakage`` [m^3/(s Pa)] across the piston |
+| end_cushion | each cylinder | ``cushion_length`` [m] (its throttle ``cushion_area`` as declared: 20 mm^2 by default) |
 | pump_leakage | each fixed pump | ``leakage`` [m^3/(s Pa)] (volumetric efficiency) |
 | entrained_air | the fluid | ``air_fraction`` [1] (pressure-dependent bulk modulus) |
 | bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
@@ -201,7 +202,10 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                  "oil-column ringing"),
                 ("internal_leakage", "leakage", k, 1e-4 * k, 100 * k,
                  "leakage across the piston: flow proportional to the chamber pressure "
-                 "difference; drift under load, chamber pressures pulled together")):
+                 "difference; drift under load, chamber pressures pulled together"),
+                ("end_cushion", "cushion_length", 0.01, 1e-4, 0.08,
+                 "end cushions: the last travel before a stop throttled; a stop is met "
+                 "softly, and the other cylinders are not shaken by it")):
             out.append(_offered(circuit, effect, target, keys(p), c[p], scale, lo, hi, physics))
     for name, c in comps.items():
         t = c.type_name

@@ -168,3 +168,34 @@ def test_the_stick_slip_law_needs_a_friction_and_is_fitted_only_where_declared()
         ParamRef.parse("cyl.bristle_stiffness", plain)
     lugre = circuit(PUSHED.format(t_end=0.1, force=0, friction="bristle_stiffness: 1e7"))
     assert ParamRef.parse("cyl.bristle_stiffness", lugre).key == "cyl.bristle_stiffness"
+
+
+@pytest.mark.parametrize("end", ["extend", "retract"])
+def test_end_cushion_decelerates_as_a_throttled_outflow(end):
+    """A mass coasting into an end cushion with both chambers at tank
+    pressure meets only the cushion: m dv/dt = -k v^2 with k = rho A^3 /
+    (2 (C_d a)^2) of the chamber that closes (the rod side at the extending
+    end, the cap side at the retracting end), so v(t) = v0 / (1 + k v0 t / m)
+    (independent: the closed-form solution)."""
+    m, a_a, a_b, ca, rho = 10.0, 1e-3, 5e-4, 2e-6, 860.0
+    x0, v0, area = (0.97, 0.2, a_b) if end == "extend" else (0.03, -0.2, a_a)
+    r = run(f"""
+        fluid: {{density: {rho} kg/m^3, bulk_modulus: {BETA}}}
+        simulation: {{t_end: 0.05 s, output_step: 1 ms, rtol: 1e-9}}
+        components:
+          ta: {{type: tank}}
+          tb: {{type: tank}}
+          cyl: {{type: cylinder, area_A: {a_a}, area_B: {a_b}, stroke: 1 m,
+                dead_volume_A: 0.05 L, dead_volume_B: 0.05 L, x_init: {x0},
+                cushion_length: 50 mm, cushion_area: {ca}}}
+          load: {{type: mass, mass: {m}, v_init: {v0}}}
+        connections:
+          - [cyl.A, ta.port]
+          - [cyl.B, tb.port]
+          - [cyl.rod, load.port]
+    """)
+    k = rho * area ** 3 / (2 * ca ** 2)
+    speed = np.abs(v0) / (1 + k * abs(v0) * r.t / m)
+    np.testing.assert_allclose(np.abs(r["cyl.v"]), speed, rtol=1e-4)
+    np.testing.assert_allclose(np.abs(r["cyl.force_cushion"]), k * speed ** 2, rtol=1e-3)
+    assert abs(r["cyl.x"][-1] - x0) < 0.02                  # still inside the 50 mm zone
