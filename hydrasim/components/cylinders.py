@@ -211,6 +211,10 @@ class Cylinder(Component):
                              f"smaller than the bore {self['bore']:g} m"))
         elif math.isnan(self["area_B"]):
             errs.append(("area_B", "missing 'area_B' (with 'area_A')"))
+        if self["cushion_length"] >= 0.5 * self["stroke"]:
+            errs.append(("cushion_length", f"cushion_length {self['cushion_length']:g} m must "
+                         f"be less than half the stroke ({0.5 * self['stroke']:g} m): a cushion "
+                         "at each end (typically 20-40 mm)"))
         x0 = self["x_init"]
         if not math.isnan(x0) and not 0.0 <= x0 <= self["stroke"]:
             errs.append(("x_init", f"x_init {x0:g} m is outside the stroke 0..{self['stroke']:g} m"))

@@ -199,3 +199,18 @@ def test_end_cushion_decelerates_as_a_throttled_outflow(end):
     np.testing.assert_allclose(np.abs(r["cyl.v"]), speed, rtol=1e-4)
     np.testing.assert_allclose(np.abs(r["cyl.force_cushion"]), k * speed ** 2, rtol=1e-3)
     assert abs(r["cyl.x"][-1] - x0) < 0.02                  # still inside the 50 mm zone
+
+
+def test_a_cushion_longer_than_half_the_stroke_is_refused():
+    from hydrasim.errors import HydrasimError
+    from tests.conftest import circuit
+    with pytest.raises(HydrasimError, match="cushion_length 0.06 m must be less than half "
+                                            "the stroke"):
+        circuit("""
+            components:
+              tank: {type: tank}
+              cyl: {type: cylinder, bore: 50 mm, rod_diameter: 30 mm, stroke: 100 mm,
+                    dead_volume_A: 0.05 L, dead_volume_B: 0.05 L, cushion_length: 60 mm}
+            connections:
+              - [cyl.A, cyl.B, tank.port]
+        """)
