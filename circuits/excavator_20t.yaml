@@ -70,9 +70,11 @@ components:
   back_pressure: {type: check_valve, cracking_pressure: 0.3 MPa, opening_pressure_range: 0.05 MPa,
                   area: 560 mm^2, discharge_coefficient: 0.67}   # 0.3 MPa + 0.15 MPa at 420 L/min
   boom_cyl: {type: cylinder, bore: 120 mm, rod_diameter: 85 mm, stroke: 1300 mm,
-    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8}
+    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8,
+    cushion_length: 30 mm}   # datasheet; its throttle assumed (the default 20 mm^2)
   boom_cyl_2: {type: cylinder, bore: 120 mm, rod_diameter: 85 mm, stroke: 1300 mm,
-    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8}
+    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8,
+    cushion_length: 30 mm}   # datasheet; its throttle assumed (the default 20 mm^2)
   boom_cyl_hose_A: {type: volume, volume: 3 L}
   boom_cyl_hose_B: {type: volume, volume: 3 L}
   boom_cyl_relief_A: *port_relief
@@ -80,7 +82,8 @@ components:
   boom_cyl_makeup_A: *makeup
   boom_cyl_makeup_B: *makeup
   arm_cyl: {type: cylinder, bore: 135 mm, rod_diameter: 95 mm, stroke: 1490 mm,
-    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8}
+    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8,
+    cushion_length: 30 mm}   # datasheet; its throttle assumed (the default 20 mm^2)
   arm_cyl_hose_A: {type: volume, volume: 1.5 L}
   arm_cyl_hose_B: {type: volume, volume: 1.5 L}
   arm_cyl_relief_A: *port_relief
@@ -88,7 +91,8 @@ components:
   arm_cyl_makeup_A: *makeup
   arm_cyl_makeup_B: *makeup
   bucket_cyl: {type: cylinder, bore: 115 mm, rod_diameter: 80 mm, stroke: 1120 mm,
-    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8}
+    dead_volume_A: 0.3 L, dead_volume_B: 0.3 L, end_stop_stiffness: 5e8,
+    cushion_length: 30 mm}   # datasheet; its throttle assumed (the default 20 mm^2)
   bucket_cyl_hose_A: {type: volume, volume: 1.5 L}
   bucket_cyl_hose_B: {type: volume, volume: 1.5 L}
   bucket_cyl_relief_A: *port_relief
