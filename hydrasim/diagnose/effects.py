@@ -44,7 +44,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from hydrasim.calibration.fit import FitParam
 from hydrasim.calibration.replay import ParamRef
@@ -206,7 +206,12 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 ("end_cushion", "cushion_length", 0.01, 1e-4, 0.08,
                  "end cushions: the last travel before a stop throttled; a stop is met "
                  "softly, and the other cylinders are not shaken by it")):
-            out.append(_offered(circuit, effect, target, keys(p), c[p], scale, lo, hi, physics))
+            cand = _offered(circuit, effect, target, keys(p), c[p], scale, lo, hi, physics)
+            if effect == "end_cushion":         # a cushion at each end: under half the stroke
+                top = 0.45 * c["stroke"]
+                cand.params[0] = replace(cand.params[0], hi=min(cand.params[0].hi, top))
+                cand.probe = [min(v, top) for v in cand.probe]
+            out.append(cand)
     for name, c in comps.items():
         t = c.type_name
         if t == "fixed_pump":

@@ -52,11 +52,7 @@ def solve(lk: Linkage, q, F_cyl, payload: float = 0.0, tooth_angle: float = 0.0)
     G = lk.G
     q = np.asarray(q, float)
     F = np.asarray(F_cyl, float)
-    L, dL = lk.lengths(q)
-    _, _, g = lk.dynamics(q, np.zeros(3), payload)
-    _, Jt = lk.tip(q)
-    J = np.vstack([Jt, np.ones(3)])
-    W = -np.linalg.solve(J.T, F * dL + g)
+    W = tip_wrench(lk, q, F, payload)
     phi1, phi2 = q[0], q[0] + q[1]
     phi3 = phi2 + q[2]
     grav = np.array([0.0, -G[38]])

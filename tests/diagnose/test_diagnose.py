@@ -171,6 +171,22 @@ def test_a_fit_pressed_against_its_bound_is_flagged():
     assert _at_bound(gain, 1.0) == "" and _at_bound(gain, 2.0) == "upper"
 
 
+def test_an_end_cushion_is_fitted_and_probed_below_half_the_stroke():
+    """A cushion at each end must be shorter than half the stroke (the
+    cylinder refuses a longer one): the effect's bound and probe stay below
+    it on a short cylinder (the MTS actuator's 100 mm) and keep the library's
+    80 mm, or ten times a declared cushion, on the excavator's."""
+    from hydrasim.diagnose.effects import candidates
+    for name, stroke_hi in (("mts_actuator.yaml", 0.045), ("excavator_20t.yaml", 0.3)):
+        c = hydrasim.load_circuit(ROOT / "circuits" / name)
+        for x in candidates(c):
+            if x.effect == "end_cushion":
+                stroke = c.component(x.target.split("+")[0])["stroke"]
+                p = x.params[0]
+                assert p.hi == pytest.approx(stroke_hi) and p.hi < 0.5 * stroke
+                assert all(v <= p.hi for v in x.probe) and x.off[0] < p.hi
+
+
 def test_an_effect_whose_interval_comes_to_include_off_is_reported():
     """An effect accepted in an early round whose final interval (after the
     later effects' joint refit) includes its "off" value is listed as no
