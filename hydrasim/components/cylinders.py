@@ -22,6 +22,17 @@ def friction_force(v, b, f_c, f_s, v_s, v_eps):
     return f
 
 
+def sliding_friction(v, p_a, p_b, law) -> float:
+    """The friction [N] of :meth:`Cylinder.friction_law` ``law`` at speed v
+    [m/s] and gauge chamber pressures p_A, p_B [Pa] (as the cylinder's
+    kernel: the seals' share f_p (p_A + p_B) added to F_c and F_s)."""
+    b, f_c, f_s, v_s, v_eps, f_p = law
+    if f_p > 0.0:
+        seal = f_p * (smooth_pos(p_a, 1e3) + smooth_pos(p_b, 1e3))
+        f_c, f_s = f_c + seal, f_s + seal
+    return friction_force(v, b, f_c, f_s, v_s, v_eps)
+
+
 @njit(cache=True)
 def lugre(v, z, b, f_c, f_s, v_s, sigma0, sigma1):
     """LuGre friction: the bristle deflection's rate dz/dt [m/s] and the
@@ -60,6 +71,11 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     vol_a = vd_a + a_a * smooth_pos(x, eps_x)
     vol_b = vd_b + a_b * smooth_pos(stroke - x, eps_x)
     q_leak = k_leak * (p_a - p_b)
+    f_p = P[22]
+    if f_p > 0.0:                            # seals pressed harder by the chamber pressures
+        p_seal = f_p * (smooth_pos(p_a - p_amb, 1e3) + smooth_pos(p_b - p_amb, 1e3))
+        f_c += p_seal
+        f_s += p_seal
     w[na + 1] += -a_a * v - q_leak
     w[nb + 1] += a_b * v + q_leak
     if chambers > 0.0:
@@ -99,7 +115,8 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
 @register
 class Cylinder(Component):
     """Double-acting cylinder with compressible chambers, dead volumes, end
-    stops, viscous + Coulomb/Stribeck friction and internal leakage.
+    stops, viscous + Coulomb/Stribeck friction (optionally growing with the
+    chamber pressures) and internal leakage.
 
     Ports: ``A`` (cap-side chamber), ``B`` (rod-side chamber), hydraulic;
     ``rod`` (translational: position x = piston travel from fully retracted,
@@ -112,7 +129,8 @@ class Cylinder(Component):
     ``area_B`` [m^2]); ``stroke`` L [m]; ``dead_volume_A``, ``dead_volume_B``
     [m^3] (> 0); ``piston_mass`` [kg] (0); ``viscous_friction`` b
     [N s/m]; ``coulomb_friction`` F_c and ``static_friction`` F_s [N];
-    ``stribeck_velocity`` v_s [m/s] (0.02); ``friction_smoothing`` v_eps
+    ``friction_pressure`` f_p [N/Pa] (0: seal friction independent of
+    pressure); ``stribeck_velocity`` v_s [m/s] (0.02); ``friction_smoothing`` v_eps
     [m/s] (1e-3); ``bristle_stiffness`` sigma0 [N/m] (0: the smoothed law
     below; > 0: the LuGre stick-slip law) and ``bristle_damping`` sigma1
     [N s/m] (0); ``leakage`` [m^3/(s Pa)]; ``end_stop_stiffness`` [N/m]
@@ -128,6 +146,10 @@ class Cylinder(Component):
         (node A then obeys  (V_A / beta_eff) dp_A/dt = sum Q_A, and likewise B)
         F = p_A A_A - p_B A_B - p_amb pi d^2/4 - F_fric(v) + F_stop(x, v)
         F_fric = b v + (F_c + (F_s - F_c) exp(-(v/v_s)^2)) tanh(v/v_eps)
+        with f_p > 0 the seals' friction grows with the pressures that press them
+        (Simscape Fluids' cylinder friction: F_C = F_pr + f_cfr (p_A + p_B)):
+        F_c -> F_c + f_p (p_A + p_B),  F_s -> F_s + f_p (p_A + p_B)
+        (gauge pressures, above p_amb; the Stribeck hump F_s - F_c unchanged)
         (near v = 0 this is a damper of F_c / v_eps: a load below F_c creeps at
         v = v_eps artanh(F / F_c); it does not stick)
         with sigma0 > 0, LuGre's bristles instead (Canudas de Wit et al. 1995):
@@ -165,6 +187,9 @@ class Cylinder(Component):
               Param("coulomb_friction", "N", 0.0, "Coulomb friction", "nonnegative"),
               Param("static_friction", "N", float("nan"), "breakaway friction (default Coulomb)",
                     "nonnegative"),
+              Param("friction_pressure", "N/Pa", 0.0, "seal friction's growth with the "
+                    "chamber pressures: f_p (p_A + p_B) added to the Coulomb and breakaway "
+                    "friction (0: none)", "nonnegative"),
               Param("stribeck_velocity", "m/s", 0.02, "Stribeck velocity", "positive"),
               Param("friction_smoothing", "m/s", 1e-3, "tanh width at zero speed", "positive"),
               Param("bristle_stiffness", "N/m", 0.0, "LuGre presliding stiffness sigma0 "
@@ -249,14 +274,16 @@ class Cylinder(Component):
             return a_a, a_a - a_face, a_face
         return self["area_A"], self["area_B"], self["area_A"] - self["area_B"]
 
-    def friction_law(self) -> tuple[float, float, float, float, float]:
-        """(b, F_c, F_s, v_s, v_eps) of :func:`friction_force`: the sliding
-        friction this cylinder opposes its motion with (with the stick-slip
+    def friction_law(self) -> tuple[float, float, float, float, float, float]:
+        """(b, F_c, F_s, v_s, v_eps, f_p): the sliding friction this cylinder
+        opposes its motion with, :func:`friction_force` of the first five at
+        chamber pressures (gauge) p_A, p_B once F_c and F_s have each had
+        f_p (p_A + p_B) added (:func:`sliding_friction`; with the stick-slip
         law, its steady sliding curve; at rest it may hold anything up to F_s)."""
         f_c = self["coulomb_friction"]
         f_s = f_c if math.isnan(self["static_friction"]) else self["static_friction"]
         return (self["viscous_friction"], f_c, f_s, self["stribeck_velocity"],
-                self["friction_smoothing"])
+                self["friction_smoothing"], self["friction_pressure"])
 
     def capacitive_ports(self):
         ports = ("A", "B") if self["chamber_volumes"] else ()
@@ -274,13 +301,13 @@ class Cylinder(Component):
 
     def pack(self, fluid):
         a_a, a_b, a_face = self.areas()
-        b, f_c, f_s, v_s, v_eps = self.friction_law()
+        b, f_c, f_s, v_s, v_eps, _ = self.friction_law()
         return [a_a, a_b, self["stroke"], self["dead_volume_A"], self["dead_volume_B"],
                 self["piston_mass"], b, f_c, f_s, v_s, v_eps, self["leakage"],
                 self["end_stop_stiffness"], self["end_stop_damping"], self["ambient_pressure"],
                 a_face, 1.0 if self["chamber_volumes"] else 0.0,
                 self["bristle_stiffness"], self["bristle_damping"], self["cushion_length"],
-                *self._cushion_gains(fluid)]
+                *self._cushion_gains(fluid), self["friction_pressure"]]
 
     def _cushion_gains(self, fluid) -> tuple[float, float]:
         """rho A^3 / (2 (C_d a)^2) at the retracting (cap) and the extending

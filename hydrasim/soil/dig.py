@@ -44,7 +44,7 @@ RAKE_MIN, RAKE_MAX = 0.26, 1.5708          # rad, as the fee_soil component
 class Machine:
     """What the soil estimation needs of a circuit: the linkage, per joint
     (cap area, rod area, number of cylinders) [m^2], the bucket, and per joint
-    the cylinders' sliding friction law ``(b, F_c, F_s, v_s, v_eps)`` (each
+    the cylinders' sliding friction law ``(b, F_c, F_s, v_s, v_eps, f_p)`` (each
     cylinder's, :meth:`hydrasim.components.cylinders.Cylinder.friction_law`;
     none: frictionless), which is taken off the pressures' force so that the
     soil is read from the forces the model's cylinders would put on the
@@ -83,7 +83,7 @@ class Machine:
                         a_cap, a_rod, _ = on[0].areas()
                         cyl[j] = (a_cap, a_rod, len(on))
                         law = on[0].friction_law() if hasattr(on[0], "friction_law") else None
-                        if law is not None and any(law[:3]):
+                        if law is not None and any(law[:3] + law[5:]):
                             fric[j] = law
         missing = [j for j in JOINTS if j not in cyl]
         if missing:
@@ -221,12 +221,13 @@ def joint_rates(t, q) -> tuple[np.ndarray, np.ndarray]:
     return qd, qdd
 
 
-def cylinder_friction(machine: Machine, t, lengths) -> np.ndarray:
+def cylinder_friction(machine: Machine, t, lengths, p_cap=None, p_rod=None) -> np.ndarray:
     """(n, 3) [N]: the friction the cylinders of each joint oppose their
     measured motion with (``lengths`` (n, 3) pin to pin [m], their speed over
     :data:`SPEED_WINDOW`; the law of :attr:`Machine.friction`, times the
-    joint's cylinder count)."""
-    from hydrasim.components.cylinders import friction_force
+    joint's cylinder count; ``p_cap``, ``p_rod`` (n, 3) gauge [Pa] for a law
+    whose seal friction grows with pressure, none: at no pressure)."""
+    from hydrasim.components.cylinders import sliding_friction
     out = np.zeros((len(t), len(JOINTS)))
     if not machine.friction:
         return out
@@ -235,7 +236,10 @@ def cylinder_friction(machine: Machine, t, lengths) -> np.ndarray:
         law = machine.friction.get(j)
         if law is not None:
             count = machine.cylinders[j][2]
-            out[:, k] = count * np.array([friction_force(vi, *law) for vi in v[:, k]])
+            pc = np.zeros(len(t)) if p_cap is None else np.nan_to_num(p_cap[:, k])
+            pr = np.zeros(len(t)) if p_rod is None else np.nan_to_num(p_rod[:, k])
+            out[:, k] = count * np.array([sliding_friction(vi, a, b, law)
+                                          for vi, a, b in zip(v[:, k], pc, pr)])
     return out
 
 
@@ -258,11 +262,12 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
     inc = inclination(q.sum(axis=1), machine.tooth_angle)
     rake = rake_angle(q.sum(axis=1), machine.tooth_angle, machine.rake_offset)
     vs = swept_volume(t, depth, np.hypot(vx, vz), machine.width, machine.capacity)
-    F = np.column_stack([S.cylinder_forces(log.column(f"{j}_cyl.p_cap"),
-                                           log.column(f"{j}_cyl.p_rod"), *machine.cylinders[j])
-                         for j in JOINTS])
+    p_cap = np.column_stack([log.column(f"{j}_cyl.p_cap") for j in JOINTS])
+    p_rod = np.column_stack([log.column(f"{j}_cyl.p_rod") for j in JOINTS])
+    F = np.column_stack([S.cylinder_forces(p_cap[:, k], p_rod[:, k], *machine.cylinders[j])
+                         for k, j in enumerate(JOINTS)])
     lengths = np.column_stack([log.column(f"{j}_cyl.length") for j in JOINTS])
-    F_net = F - cylinder_friction(machine, t, lengths)
+    F_net = F - cylinder_friction(machine, t, lengths, p_cap, p_rod)
     qd_f, qdd_f = joint_rates(t, q) if machine.inertia else (None, None)
     W = np.full((n, 3), np.nan)
     per_kg = np.full((n, 3), np.nan)

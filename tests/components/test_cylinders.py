@@ -170,6 +170,22 @@ def test_the_stick_slip_law_needs_a_friction_and_is_fitted_only_where_declared()
     assert ParamRef.parse("cyl.bristle_stiffness", lugre).key == "cyl.bristle_stiffness"
 
 
+def test_seal_friction_grows_with_the_chamber_pressures():
+    """Cap at 2 MPa abs, rod at atmosphere, pushed back by 2 kN, viscous
+    10 kN s/m: the rod slides where (p_A - p_atm) A_A - 2000 = F_c + f_p
+    (p_A - p_atm) + b v (gauge pressures press the seals; the rod side's
+    none). Without f_p the same push slides faster by f_p (p_A - p_atm) / b."""
+    tpl = PUSHED.replace("pa: {{type: tank}}", "pa: {{type: tank, pressure: 2 MPa}}")
+    a_a, gauge = math.pi * 0.05 ** 2 / 4, 2e6 - 101325.0
+    for f_p in (0.0, 5e-5):
+        r = run(tpl.format(t_end=0.3, force=-2000, friction="viscous_friction: 1e4, "
+                           f"friction_smoothing: 1e-5, friction_pressure: {f_p}"))
+        v = (gauge * a_a - 2000 - 1500 - f_p * gauge) / 1e4
+        assert r["cyl.v"][-1] == pytest.approx(v, rel=1e-4), f_p
+        assert r["cyl.force_friction"][-1] == pytest.approx(1500 + f_p * gauge + 1e4 * v,
+                                                            rel=1e-5)
+
+
 @pytest.mark.parametrize("end", ["extend", "retract"])
 def test_end_cushion_decelerates_as_a_throttled_outflow(end):
     """A mass coasting into an end cushion with both chambers at tank
