@@ -37,7 +37,11 @@ One round:
    stiffness- and timing-like parameters, and on the excavator a friction
    fit without the coarse stage stopped at another minimum, 10.1 instead of
    12.2 kN, after which the next round no longer found the boom's friction) (or, without holdout logs, by AIC on the
-   fit logs with the effective number of residuals);
+   fit logs with the effective number of residuals); a candidate the
+   holdout logs are blind to (:func:`_blind`: switched off there at its
+   fitted values it could not move their cost by a tenth of ``min_gain``)
+   is judged by that AIC too, and wins only a round in which no candidate
+   the holdout sees qualifies;
 4. the winner (the best holdout gain) is added if it lowers the holdout cost by at least ``min_gain``
    (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
    the excavator, where one effect acts on one of three cylinders seen by
@@ -540,7 +544,7 @@ def _close_second(tried: list[dict], best, share: float):
     (candidate, entry); None if there is none."""
     c_best, e_best = best
     close = [t for t in tried if t["name"] != c_best.name and t["kept"] and
-             t["gain"] >= share * e_best["gain"]]
+             t.get("blind") == e_best.get("blind") and t["gain"] >= share * e_best["gain"]]
     if not close:
         return None
     t = max(close, key=lambda t_: t_["gain"])
@@ -678,27 +682,27 @@ def _round(ctx: _Context, path: _Path):
         cals = pool.threads(lambda j: _fit(*j), fit_jobs)
     else:
         cals = [_fit(*j) for j in fit_jobs]
-    for (c, score), cal in zip(chosen, cals):
+    blind = _blind(ctx, params, chosen, cals) if holdout else [False] * len(chosen)
+    for (c, score), cal, unseen in zip(chosen, cals, blind):
         k = len(c.params)
         new_vals = cal.values[-k:]
         new_ci = cal.ci95[-k:]
         significant = all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
-        if holdout:
-            gain = 1.0 - cal.holdout_cost_after / cost_hold
-        else:
-            m = cal.n_effective
-            aic_old = m * math.log(2 * cost_fit / cal.n_samples)
-            aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
-            gain = 1.0 - math.exp((aic_new - aic_old) / m)
+        gain = 1.0 - cal.holdout_cost_after / cost_hold if holdout and not unseen else \
+            _aic_gain(cost_fit, cal, k)
         entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
                  "at_bound": [_at_bound(p, v) for p, v in zip(c.params, new_vals)],
                  "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
                  "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
                  "gain": gain, "significant": significant, "wall": cal.wall,
-                 "cal": cal, "cand": c}
+                 "blind": unseen, "cal": cal, "cand": c}
         tried.append(entry)
-        if significant and gain >= min_gain and (best is None or gain > best[1]["gain"]):
-            best = (c, entry)
+    # the holdout's verdict first: an effect judged in-sample (the holdout is blind
+    # to it) wins only a round in which no effect the holdout sees qualifies
+    for t_ in sorted(tried, key=lambda t_: (t_["blind"], -t_["gain"])):
+        if t_["significant"] and t_["gain"] >= min_gain:
+            best = (t_["cand"], t_)
+            break
     for t_ in tried:
         # one that failed (no gain, or not told from "off") is not offered again;
         # one that qualified but lost to a better one stays in the library: after
@@ -713,8 +717,9 @@ def _round(ctx: _Context, path: _Path):
     for t_ in tried:
         verdict = "the best of the round" if best and t_["name"] == best[0].name else \
             "kept for the next round" if t_["kept"] else "rejected"
-        ctx.say(f"  {t_['name']}: holdout gain {t_['gain']:+.1%}, {verdict}"
-                if holdout else f"  {t_['name']}: AIC gain {t_['gain']:+.1%}, {verdict}")
+        how = "AIC gain on the fit logs (the holdout is blind to it)" if t_["blind"] else \
+            "holdout gain" if holdout else "AIC gain"
+        ctx.say(f"  {t_['name']}: {how} {t_['gain']:+.1%}, {verdict}")
     ctx.say(f"  ({time.perf_counter() - t_fits:.0f} s for the fits)")
     rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
         {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
@@ -722,6 +727,46 @@ def _round(ctx: _Context, path: _Path):
         time.perf_counter() - t_fits, len(jobs), stops)
     path.runners_up = runners_up
     return rounds_entry, best, tried
+
+
+def _aic_gain(cost_fit: float, cal, k: int) -> float:
+    """The share by which adding k parameters lowers the fit logs' AIC (with
+    the effective number of residuals m: ``m ln(2 cost / n) + 2 k``), as a
+    cost ratio: ``1 - exp((AIC_new - AIC_old) / m)``."""
+    m = cal.n_effective
+    aic_old = m * math.log(2 * cost_fit / cal.n_samples)
+    aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
+    return 1.0 - math.exp((aic_new - aic_old) / m)
+
+
+#: a fitted candidate is "unseen" by the holdout logs when switching it off there
+#: could move their cost by less than this share of ``min_gain``
+BLIND_SHARE = 0.1
+
+
+def _blind(ctx, params, chosen, cals) -> list[bool]:
+    """Per fitted candidate, whether the holdout logs are blind to it: at its
+    fitted values, the change ``d`` that switching it off makes to their
+    residual ``e`` could move their cost by at most ``(2 |d| |e| + |d|^2) /
+    |e|^2 < BLIND_SHARE min_gain`` whatever its direction (the holdout
+    cylinder that never reaches a stop cannot tell an end cushion). Such a
+    candidate is judged on the fit logs by AIC instead: a holdout gain of
+    nought is no verdict on it. Two holdout runs each, side by side."""
+    sets = []
+    for j, ((c, _), cal) in enumerate(zip(chosen, cals)):
+        rs = ReplaySet(ctx.circuit, ctx.holdout, ctx.groups(params + c.params), ctx.channels,
+                       None, ctx.rtol, ctx.pool)
+        off = np.concatenate([cal.values[:-len(c.params)], c.off])
+        sets.append((rs, [cal.values, off]))
+    out = []
+    for rs, xs in sets:
+        e, e_off = rs.residual_many(xs)
+        if e is None or e_off is None:
+            out.append(False)
+            continue
+        d, ee = float(np.linalg.norm(e_off - e)), float(e @ e)
+        out.append(ee > 0 and (2 * d * math.sqrt(ee) + d * d) / ee < BLIND_SHARE * ctx.min_gain)
+    return out
 
 
 def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain):

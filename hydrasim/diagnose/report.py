@@ -54,7 +54,9 @@ def text(d: Diagnosis) -> str:
             edge = [side for side in f.get("at_bound", []) if side]
             if edge:
                 why += f" (at its {edge[0]} bound: it may stand in for another effect)"
-            out.append(f"  fitted {f['name']:30s} {vals}; holdout gain {100 * f['gain']:+.1f} %"
+            how = "AIC gain on the fit logs (the holdout is blind to it)" if f.get("blind") \
+                else "holdout gain" if d.before_holdout else "AIC gain"
+            out.append(f"  fitted {f['name']:30s} {vals}; {how} {100 * f['gain']:+.1f} %"
                        f"{why}: {verdict}")
         if r.lookahead:
             out.append("  close round: both followed one round further (holdout cost after "

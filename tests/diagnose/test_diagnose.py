@@ -187,6 +187,37 @@ def test_an_end_cushion_is_fitted_and_probed_below_half_the_stroke():
                 assert all(v <= p.hi for v in x.probe) and x.off[0] < p.hi
 
 
+def command_to_the_stop(t):
+    """Retract into the cap end, extend, retract a little: the fit manoeuvre
+    of the blind-holdout test (command_b never leaves mid-stroke)."""
+    return (np.where((t > 0.2) & (t < 1.2), -0.6, 0.0) + np.where((t > 1.5) & (t < 2.3), 0.6, 0.0)
+            + np.where((t > 2.5) & (t < 2.9), -0.3, 0.0))
+
+
+def test_an_effect_the_holdout_cannot_see_is_judged_on_the_fit_logs(tmp_path):
+    """End cushions (30 mm, their 2 mm^2 throttle declared) on a lift whose fit
+    manoeuvre retracts into the cap end and whose holdout manoeuvre stays
+    mid-stroke (115-226 mm of 500): switched off at the fitted values the
+    cushion changes nothing there, so its holdout gain (nought) is no
+    verdict. diagnose judges it by AIC on the fit log instead, adds it and
+    recovers its length; the holdout replay is unchanged by it."""
+    truth = {"cyl.cushion_area": 2e-6, "cyl.cushion_length": 0.03}
+    fit = read_log(make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command_to_the_stop,
+                            t_end=3.0, seed=1, traces=LINE_TRACES[:3]))
+    hold = read_log(make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b,
+                             t_end=3.0, seed=2, traces=LINE_TRACES[:3]))
+    c = hydrasim.load_circuit(CIRCUIT)
+    c.component("cyl").values["cushion_area"] = 2e-6
+    d = diagnose(c, [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == "end_cushion(cyl)", [r.fitted for r in d.rounds]
+    won = next(f for f in d.rounds[0].fitted if f["name"] == "end_cushion(cyl)")
+    assert won["blind"] and won["gain"] >= 0.03
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(0.03, rel=0.15)
+    assert nrmse(d.after_fit) <= 0.5 * nrmse(d.before_fit)
+    assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout), rel=0.02)
+
+
 def test_an_effect_whose_interval_comes_to_include_off_is_reported():
     """An effect accepted in an early round whose final interval (after the
     later effects' joint refit) includes its "off" value is listed as no
