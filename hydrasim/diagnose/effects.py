@@ -10,6 +10,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | effect | acts on | parameters |
 |---|---|---|
 | coulomb_friction | each cylinder | ``coulomb_friction`` [N] (Stribeck peak = Coulomb) |
+| pressure_friction | each cylinder | ``friction_pressure`` f_p [N/Pa] (Coulomb friction + f_p (p_A + p_B), Simscape's cylinder friction) |
 | viscous_friction | each cylinder | ``viscous_friction`` [N s/m] |
 | internal_leakage | each cylinder | ``leakage`` [m^3/(s Pa)] across the piston |
 | end_cushion | each cylinder | ``cushion_length`` [m] (its throttle ``cushion_area`` as declared: 20 mm^2 by default) |
@@ -26,7 +27,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
 | relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
-| back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure) |
+| back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure; one declared above atmosphere is refitted either way, down to atmosphere) |
 | soil_friction | each soil model | ``phi`` [rad] (internal friction angle, refit) |
 | soil_tool_friction | each soil model | ``delta`` [rad] (refit) |
 | soil_cohesion | each soil model | ``cohesion`` [Pa] |
@@ -50,6 +51,8 @@ from hydrasim.calibration.fit import FitParam
 from hydrasim.calibration.replay import ParamRef
 from hydrasim.circuit import Circuit
 from hydrasim.compare import channel_map
+
+ATMOSPHERE = 101325.0    # [Pa abs]: the lowest back pressure a refit may reach
 
 
 @dataclass
@@ -193,10 +196,16 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
         f = _cyl_force(c)
         b = f / 0.5                                       # N per (m/s): f at 0.5 m/s
         k = 1e-11 * (c.areas()[0] / 5e-3)                 # scaled by size
+        a_cap = c.areas()[0]             # f_p [N/Pa] = 1 % of it: 1 % of the pressure force
         for effect, p, scale, lo, hi, physics in (
                 ("coulomb_friction", "coulomb_friction", 0.01 * f, 1e-4 * f, 0.3 * f,
                  "seal friction: a force step with the sign of the velocity; pressure "
                  "jumps at every reversal, stick at low speed"),
+                ("pressure_friction", "friction_pressure", 0.01 * a_cap, 1e-4 * a_cap,
+                 0.3 * a_cap,
+                 "seals pressed by the chamber pressures: a friction step with the sign "
+                 "of the velocity that grows with p_A + p_B; larger under load than in "
+                 "free motion"),
                 ("viscous_friction", "viscous_friction", 0.01 * b, 1e-4 * b, 0.5 * b,
                  "viscous friction: a force proportional to velocity; damps the "
                  "oil-column ringing"),
@@ -270,10 +279,15 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 [0.2 * k], "relief override: the pressure it holds rises with the flow it "
                 "passes (a stiffer spring or a smaller poppet than declared)"))
         elif t == "tank":
+            # a tank above atmosphere (declared, or fitted on other logs) is refitted
+            # either way, down to atmosphere; one at (or below: a gauge model)
+            # atmosphere can only rise
             p0 = c["pressure"]
+            lo = ATMOSPHERE if p0 > ATMOSPHERE else p0
             out.append(Candidate("back_pressure", name, [_fp(
-                circuit, [f"{name}.pressure"], p0, p0 + 2e6, p0 + 3e5)], [p0], [p0 + 3e5],
-                "return-line back pressure: the low-pressure side sits above atmosphere"))
+                circuit, [f"{name}.pressure"], lo, p0 + 2e6, p0 + 3e5)], [p0], [p0 + 3e5],
+                "return-line back pressure: the low-pressure side sits above atmosphere" +
+                (" (the declared value refitted)" if lo < p0 else "")))
         elif t == "fee_soil":
             out.extend(_soil(circuit, name, c))
     hoses = [n for n, c in comps.items() if c.type_name == "hose"]

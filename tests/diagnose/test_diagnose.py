@@ -18,6 +18,7 @@ CIRCUIT = ROOT / "tests" / "diagnose" / "pump_lift.yaml"
 OVERLAP = {f"valve.overlap_{e}": 1e-4 for e in ("PA", "PB", "AT", "BT")}
 CASES = {   # effect: (truth, the candidate that must win, its true value)
     "coulomb_friction": ({"cyl.coulomb_friction": 1500.0}, "coulomb_friction(cyl)", 1500.0),
+    "pressure_friction": ({"cyl.friction_pressure": 1.5e-4}, "pressure_friction(cyl)", 1.5e-4),
     "internal_leakage": ({"cyl.leakage": 2e-11}, "internal_leakage(cyl)", 2e-11),
     "pump_leakage": ({"pump.leakage": 8e-12}, "pump_leakage(pump)", 8e-12),
     "entrained_air": ({"fluid.air_fraction": 0.01}, "entrained_air(fluid)", 0.01),
@@ -111,6 +112,22 @@ def test_diagnose_keeps_a_declared_friction_that_is_right(tmp_path):
     fit, hold = logs_with(tmp_path, {"cyl.coulomb_friction": 1500.0})
     d = diagnose(declaring(1500.0), [fit], [hold], workers=2)
     assert d.accepted == [], [r.fitted for r in d.rounds]
+
+
+def test_diagnose_lowers_a_back_pressure_declared_too_high(tmp_path):
+    """The circuit's tank sits at 0.9 MPa abs (say a back pressure fitted on
+    other logs), the machine's at 0.4 MPa: the declared value is offered as
+    a refit either way (down to atmosphere) and lowered."""
+    fit, hold = logs_with(tmp_path, {"tank.pressure": 4e5})
+    c = hydrasim.load_circuit(CIRCUIT)
+    c.component("tank").values["pressure"] = 9e5
+    d = diagnose(c, [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == "back_pressure(tank)", \
+        [r.evidence[:3] for r in d.rounds]
+    assert d.effects[0].off == [9e5] and d.effects[0].params[0].lo == 101325.0
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(4e5, rel=0.15)
+    assert nrmse(d.after_holdout) <= 0.5 * nrmse(d.before_holdout)
 
 
 def test_diagnose_refits_a_declared_sensor_lag_that_is_wrong(tmp_path):
