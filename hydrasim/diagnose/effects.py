@@ -14,6 +14,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | viscous_friction | each cylinder | ``viscous_friction`` [N s/m] |
 | internal_leakage | each cylinder | ``leakage`` [m^3/(s Pa)] across the piston |
 | end_cushion | each cylinder | ``cushion_length`` [m] (its throttle ``cushion_area`` as declared: 20 mm^2 by default) |
+| cushion_throttle | each cylinder with declared cushions | ``cushion_area`` C_d a [m^2] (refit of the declared throttle, the length kept) |
 | pump_leakage | each fixed pump | ``leakage`` [m^3/(s Pa)] (volumetric efficiency) |
 | entrained_air | the fluid | ``air_fraction`` [1] (pressure-dependent bulk modulus) |
 | bulk_modulus | the fluid | ``bulk_modulus`` [Pa] (oil and hose stiffness lumped) |
@@ -221,6 +222,14 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 cand.params[0] = replace(cand.params[0], hi=min(cand.params[0].hi, top))
                 cand.probe = [min(v, top) for v in cand.probe]
             out.append(cand)
+        if c["cushion_length"] > 0:
+            # declared cushions (a datasheet gives their length, seldom their
+            # throttle): the throttle refitted either way, the length kept
+            a = c["cushion_area"]
+            out.append(Candidate("cushion_throttle", target, [_fp(
+                circuit, keys("cushion_area"), 0.05 * a, 20 * a, a)], [a], [0.7 * a],
+                "the end cushions' throttle other than declared: a stop met harder "
+                "(smaller) or softer (larger); the declared value refitted"))
     for name, c in comps.items():
         t = c.type_name
         if t == "fixed_pump":

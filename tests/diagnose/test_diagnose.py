@@ -235,6 +235,26 @@ def test_an_effect_the_holdout_cannot_see_is_judged_on_the_fit_logs(tmp_path):
     assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout), rel=0.02)
 
 
+def test_a_declared_cushion_has_its_throttle_refitted(tmp_path):
+    """The circuit declares the cushions' length (30 mm, as a datasheet would)
+    with a guessed throttle of 6 mm^2; the machine's is 2 mm^2: the throttle is
+    refitted, the length kept (judged on the fit log: the holdout stays
+    mid-stroke)."""
+    truth = {"cyl.cushion_area": 2e-6, "cyl.cushion_length": 0.03}
+    fit = read_log(make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command_to_the_stop,
+                            t_end=3.0, seed=1, traces=LINE_TRACES[:3]))
+    hold = read_log(make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b,
+                             t_end=3.0, seed=2, traces=LINE_TRACES[:3]))
+    c = hydrasim.load_circuit(CIRCUIT)
+    c.component("cyl").values.update(cushion_area=6e-6, cushion_length=0.03)
+    d = diagnose(c, [fit], [hold], workers=2)
+    assert d.accepted and d.accepted[0] == "cushion_throttle(cyl)", [r.fitted for r in d.rounds]
+    assert d.effects[0].off == [6e-6]
+    k = len(d.params) - len(d.effects[0].params)
+    assert d.values[k] == pytest.approx(2e-6, rel=0.15)
+    assert nrmse(d.after_fit) <= 0.5 * nrmse(d.before_fit)
+
+
 def test_an_effect_whose_interval_comes_to_include_off_is_reported():
     """An effect accepted in an early round whose final interval (after the
     later effects' joint refit) includes its "off" value is listed as no
