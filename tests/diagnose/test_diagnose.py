@@ -211,6 +211,18 @@ def command_to_the_stop(t):
             + np.where((t > 2.5) & (t < 2.9), -0.3, 0.0))
 
 
+def cushioned_logs(tmp_path):
+    """(fit, holdout) logs of the lift with 30 mm end cushions throttled
+    through 2 mm^2: the fit manoeuvre runs into the cap end, the holdout's
+    stays mid-stroke."""
+    truth = {"cyl.cushion_area": 2e-6, "cyl.cushion_length": 0.03}
+    fit = make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command_to_the_stop,
+                   t_end=3.0, seed=1, traces=LINE_TRACES[:3])
+    hold = make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b, t_end=3.0,
+                    seed=2, traces=LINE_TRACES[:3])
+    return read_log(fit), read_log(hold)
+
+
 def test_an_effect_the_holdout_cannot_see_is_judged_on_the_fit_logs(tmp_path):
     """End cushions (30 mm, their 2 mm^2 throttle declared) on a lift whose fit
     manoeuvre retracts into the cap end and whose holdout manoeuvre stays
@@ -218,11 +230,7 @@ def test_an_effect_the_holdout_cannot_see_is_judged_on_the_fit_logs(tmp_path):
     cushion changes nothing there, so its holdout gain (nought) is no
     verdict. diagnose judges it by AIC on the fit log instead, adds it and
     recovers its length; the holdout replay is unchanged by it."""
-    truth = {"cyl.cushion_area": 2e-6, "cyl.cushion_length": 0.03}
-    fit = read_log(make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command_to_the_stop,
-                            t_end=3.0, seed=1, traces=LINE_TRACES[:3]))
-    hold = read_log(make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b,
-                             t_end=3.0, seed=2, traces=LINE_TRACES[:3]))
+    fit, hold = cushioned_logs(tmp_path)
     c = hydrasim.load_circuit(CIRCUIT)
     c.component("cyl").values["cushion_area"] = 2e-6
     d = diagnose(c, [fit], [hold], workers=2)
@@ -240,11 +248,7 @@ def test_a_declared_cushion_has_its_throttle_refitted(tmp_path):
     with a guessed throttle of 6 mm^2; the machine's is 2 mm^2: the throttle is
     refitted, the length kept (judged on the fit log: the holdout stays
     mid-stroke)."""
-    truth = {"cyl.cushion_area": 2e-6, "cyl.cushion_length": 0.03}
-    fit = read_log(make_log(tmp_path / "fit.csv", truth, circuit=CIRCUIT, cmd=command_to_the_stop,
-                            t_end=3.0, seed=1, traces=LINE_TRACES[:3]))
-    hold = read_log(make_log(tmp_path / "hold.csv", truth, circuit=CIRCUIT, cmd=command_b,
-                             t_end=3.0, seed=2, traces=LINE_TRACES[:3]))
+    fit, hold = cushioned_logs(tmp_path)
     c = hydrasim.load_circuit(CIRCUIT)
     c.component("cyl").values.update(cushion_area=6e-6, cushion_length=0.03)
     d = diagnose(c, [fit], [hold], workers=2)
