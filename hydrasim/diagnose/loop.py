@@ -175,7 +175,12 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
       difference in the base run stays below :data:`RELIEF_IDLE` of its
       setting and below where the probe's opening starts
       (``ReliefValve.shut_below``: its opening is exactly 0 there, in the
-      probe as in the base run). Tested: each of these runs equals the base
+      probe as in the base run);
+    - an end cushion (its probe length) or a declared cushion's throttle
+      where the base run's pistons stay out of the cushion zones (the
+      cushion's force is exactly 0 outside its length and the fade's corner,
+      :class:`~hydrasim.components.cylinders.Cylinder`).
+    Tested: each of these runs equals the base
       run. The base-run rules are for a candidate whose parameters the model
       does not already fit (``base`` None otherwise)."""
     if c.effect in ("command_delay", "command_gain"):
@@ -191,7 +196,22 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
             else relief.shut_below(None, min(k_cs, probe))
         dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
         return float(np.max(dp)) >= min(RELIEF_IDLE * crack, shut)
+    if c.effect in ("end_cushion", "cushion_throttle") and base is not None:
+        r = base.last_result
+        for name in c.target.split("+"):
+            cyl = circuit.component(name)
+            zone = CUSHION_MARGIN * (c.probe[0] if c.effect == "end_cushion"
+                                     else cyl["cushion_length"])
+            x = np.asarray(r[f"{name}.x"])
+            if np.any(x < zone) or np.any(x > cyl["stroke"] - zone):
+                return True
+        return False
     return True
+
+
+#: a cushion acts within its length and the first 0.5 % beyond it (the fade's
+#: rounded corner): a piston that stays 1 % further out is not touched by it
+CUSHION_MARGIN = 1.01
 
 
 def _moves(log: Log, col: str, varies: bool) -> bool:

@@ -392,6 +392,31 @@ def test_reliefs_and_spool_lags_are_not_simulated_where_they_cannot_act():
     assert _acts_on(lib["spool_lag(arm_valve)"], arm, rp_arm, c)
 
 
+def test_cushions_are_not_simulated_where_no_piston_reaches_them():
+    """On boom_updown the arm and the bucket stand still mid-stroke: their
+    end cushions (the refit's probe, 60 mm) and the declared cushions'
+    throttles cannot act, and their runs there are the base run's, bit for
+    bit (simulated anyway at the probe values); the boom, which runs into its
+    stop, is simulated."""
+    from hydrasim.calibration.fit import ReplaySet
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import _acts_on
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    boom = read_log(ROOT / "data" / "excavator-field" / "boom_updown.csv")
+    lib = {x.name: x for x in candidates(c, None)}
+    (rp, base), = ReplaySet(c, [boom], [], None, None, 1e-5).runs([])
+    for name in ("end_cushion(arm_cyl)", "cushion_throttle(arm_cyl)",
+                 "end_cushion(bucket_cyl)", "cushion_throttle(bucket_cyl)"):
+        cand = lib[name]
+        assert not _acts_on(cand, boom, rp, c), name
+        sim = ReplaySet(c, [boom], [p.refs for p in cand.params], None, None,
+                        1e-5).runs(cand.probe)[0][1]
+        for col, y in base.items():
+            np.testing.assert_array_equal(sim[col], y, err_msg=f"{name}: {col}")
+    assert _acts_on(lib["end_cushion(boom_cyl+boom_cyl_2)"], boom, rp, c)
+    assert _acts_on(lib["cushion_throttle(boom_cyl+boom_cyl_2)"], boom, rp, c)
+
+
 def _scripted_rounds(script, calls):
     """A stand-in for the loop's round: ``script`` maps the names accepted so
     far to [(candidate, value, holdout cost)] fitted that round (the first
