@@ -773,7 +773,7 @@ def _blind(ctx, params, chosen, cals) -> list[bool]:
     candidate is judged on the fit logs by AIC instead: a holdout gain of
     nought is no verdict on it. Two holdout runs each, side by side."""
     sets = []
-    for j, ((c, _), cal) in enumerate(zip(chosen, cals)):
+    for (c, _), cal in zip(chosen, cals):
         rs = ReplaySet(ctx.circuit, ctx.holdout, ctx.groups(params + c.params), ctx.channels,
                        None, ctx.rtol, ctx.pool)
         off = np.concatenate([cal.values[:-len(c.params)], c.off])
