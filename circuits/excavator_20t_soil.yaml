@@ -38,3 +38,5 @@ connections:
   - [soil.fx, att.tip_fx]
   - [soil.fz, att.tip_fz]
   - [soil.payload, att.payload]
+  - [att.bucket_rate, soil.bucket_rate]   # the soil's turning resistance (rotation_damping, 0: none)
+  - [soil.m, att.tip_m]

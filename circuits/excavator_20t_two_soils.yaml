@@ -24,6 +24,7 @@ components:
     rake_offset: 42.5 deg       # the offset grid's edge (docs/soil.md)
     fill_relief: 0.563          # +- 0.005
     fill_exponent: 8
+    rotation_damping: 3.11 kN*m*s/rad  # +- 0.43 (turning resistance, from the digs' moment; 2026-12-18)
     width: 1.1 m
     capacity: 1.0 m^3
     terrain_x: [-2, 14]
@@ -39,6 +40,7 @@ components:
     rake_offset: 12.5 deg
     fill_relief: 0.436          # +- 0.004
     fill_exponent: 16
+    rotation_damping: 0.96 kN*m*s/rad  # +- 0.34 (turning resistance, from the digs' moment; 2026-12-18)
     width: 1.1 m
     capacity: 1.0 m^3
     terrain_x: [-2, 14]
@@ -46,6 +48,7 @@ components:
   tip_fx: {type: sum}           # the soils' forces and payloads, summed into the linkage
   tip_fz: {type: sum}
   payload: {type: sum}
+  tip_m: {type: sum}
 connections:
   - [att.tip_x, sandy_loam.tip_x, loamy_sand.tip_x]
   - [att.tip_z, sandy_loam.tip_z, loamy_sand.tip_z]
@@ -61,3 +64,7 @@ connections:
   - [sandy_loam.payload, payload.in1]
   - [loamy_sand.payload, payload.in2]
   - [payload.out, att.payload]
+  - [att.bucket_rate, sandy_loam.bucket_rate, loamy_sand.bucket_rate]
+  - [sandy_loam.m, tip_m.in1]
+  - [loamy_sand.m, tip_m.in2]
+  - [tip_m.out, att.tip_m]

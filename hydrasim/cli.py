@@ -436,7 +436,8 @@ def cmd_soil(args) -> int:
     print("  the rake offset and the fill relief (the cutting force's share lost with a full "
           f"bucket): {law}; force RMS {fit.rms / 1e3:.2f} kN")
     print("  | soil type | digs | phi [deg] | delta [deg] | cohesion [kPa] | density [kg/m^3] "
-          "| rake offset [deg] | fill relief | fill exponent | samples | force RMS [kN] |")
+          "| rake offset [deg] | fill relief | fill exponent | turning [kN m s/rad] | samples "
+          "| force RMS [kN] |")
     for name, sf in fit.soils.items():
         v, e = sf.values, sf.std
         print(f"  | {name or '(not named)'} | {', '.join(lg.name for lg in groups[name])} | "
@@ -444,7 +445,8 @@ def cmd_soil(args) -> int:
               f"{v[2] / 1e3:.2f} +- {e[2] / 1e3:.2f} | {v[3]:.0f} (held) | "
               f"{deg(sf.rake_offset):.1f} | {sf.fill_relief:.3f} "
               f"{'(borrowed)' if sf.fill_from else f'+- {sf.fill_relief_std:.3f}'} | "
-              f"{sf.fill_exponent:g} | {sf.n} | {sf.rms / 1e3:.2f} |")
+              f"{sf.fill_exponent:g} | {sf.rotation_damping / 1e3:.2f} +- "
+              f"{sf.rotation_damping_std / 1e3:.2f} | {sf.n} | {sf.rms / 1e3:.2f} |")
     if args.plot:
         import os
         os.makedirs(args.plot, exist_ok=True)

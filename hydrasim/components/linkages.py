@@ -20,8 +20,8 @@ JOINTS = ("boom", "arm", "bucket")
 def linkage_pose_kernel(t, y, yp, res, w, P, I):
     """Cylinder positions and speeds from the joint state (runs first: the
     linkage drives its cylinder nodes)."""
-    s = I[11]
-    o = I[12]
+    s = I[13]
+    o = I[14]
     G = P[:NG]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
@@ -40,19 +40,21 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
     w[I[7]] = Jt[0, 0] * qd[0] + Jt[0, 1] * qd[1] + Jt[0, 2] * qd[2]
     w[I[8]] = Jt[1, 0] * qd[0] + Jt[1, 1] * qd[1] + Jt[1, 2] * qd[2]
     w[I[9]] = q[0] + q[1] + q[2]
+    w[I[12]] = qd[0] + qd[1] + qd[2]
 
 
 @njit(cache=True)
 def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     """M(q) qdd + h(q, qd) = g(q) + J^T F - c qd (runs last: reads the forces
     the cylinders put on their nodes)."""
-    s = I[11]
-    o = I[12]
+    s = I[13]
+    o = I[14]
     G = P[:NG]
     damping = P[NG:NG + 3]
     payload = P[NG + 3] if I[10] < 0 else max(w[I[10]], 0.0)
     fx = P[NG + 4] if I[3] < 0 else w[I[3]]
     fz = P[NG + 5] if I[4] < 0 else w[I[4]]
+    m_tip = P[NG + 6] if I[11] < 0 else w[I[11]]
     q = y[s:s + 3]
     qd = y[s + 3:s + 6]
     qdd = yp[s + 3:s + 6]
@@ -70,7 +72,9 @@ def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
         for k in range(3):
             acc += M[j, k] * qdd[k]
         tau = f * J[j]
-        tau_tip = Jt[0, j] * fx + Jt[1, j] * fz
+        # a pure moment on the bucket turns its absolute angle q0 + q1 + q2:
+        # it acts on every joint alike
+        tau_tip = Jt[0, j] * fx + Jt[1, j] * fz + m_tip
         res[s + 3 + j] = acc + h[j] - g[j] - tau - tau_tip + damping[j] * qd[j]
         w[o + 6 + j] = tau
 
@@ -81,11 +85,14 @@ class ExcavatorLinkage(Component):
     to its three cylinders.
 
     Ports: ``tip_fx``, ``tip_fz`` (signal in, N, optional: an external force
-    on the bucket at the tooth tip, e.g. from the soil); ``payload``
+    on the bucket at the tooth tip, e.g. from the soil); ``tip_m`` (signal
+    in, N m, optional: an external moment on the bucket, counter-clockwise
+    positive, e.g. the soil's resistance to the bucket's turning); ``payload``
     (signal in, kg, optional: mass carried in the bucket); ``tip_x``,
     ``tip_z`` [m], ``tip_vx``, ``tip_vz`` [m/s], ``bucket_abs`` [rad]
     (signal out: tooth tip position and velocity in the machine frame, the
-    bucket's absolute angle); ``boom_cyl``,
+    bucket's absolute angle); ``bucket_rate`` (signal out, rad/s: d/dt of
+    ``bucket_abs``); ``boom_cyl``,
     ``arm_cyl``, ``bucket_cyl`` (translational): join
     each to the rod port of its cylinder(s). The linkage drives these nodes:
     a cylinder's position is ``x = L_i(q_i) - L_retracted,i`` and its
@@ -101,12 +108,13 @@ class ExcavatorLinkage(Component):
     (0); ``payload`` [kg] in the bucket at its centre of mass (0; the
     ``payload`` signal input replaces it when connected, e.g. from a
     ``fee_soil``);
-    ``tip_force_x``, ``tip_force_z`` [N] (0) when the tip ports are free.
+    ``tip_force_x``, ``tip_force_z`` [N] (0) when the tip ports are free;
+    ``tip_moment`` [N m] (0) when ``tip_m`` is free.
     Equations::
 
         L_i = |pin_rod,i(q_i) - pin_base,i|        (bucket: through the four-bar)
         x_i = L_i - L_retracted,i,   v_i = (dL_i/dq_i) qd_i
-        M(q) qdd + h(q, qd) = g(q) + diag(dL/dq) F + J_tip^T F_tip - c qd
+        M(q) qdd + h(q, qd) = g(q) + diag(dL/dq) F + J_tip^T F_tip + M_tip (1, 1, 1) - c qd
         M = sum_k m_k J_k^T J_k + I_k Jw_k^T Jw_k (+ piston masses (dL/dq)^2)
 
     with ``F_i`` the sum of forces on cylinder node i (extension positive),
@@ -129,7 +137,10 @@ class ExcavatorLinkage(Component):
              Port("tip_vx", SIGNAL_OUT, "tooth tip velocity x [m/s]"),
              Port("tip_vz", SIGNAL_OUT, "tooth tip velocity z [m/s]"),
              Port("bucket_abs", SIGNAL_OUT, "bucket x axis from the horizontal [rad]"),
-             Port("payload", SIGNAL_IN, "mass carried in the bucket [kg]", "payload"))
+             Port("payload", SIGNAL_IN, "mass carried in the bucket [kg]", "payload"),
+             Port("tip_m", SIGNAL_IN, "external moment on the bucket, counter-clockwise [N m]",
+                  "tip_moment"),
+             Port("bucket_rate", SIGNAL_OUT, "the bucket's absolute rotation rate [rad/s]"))
     params = (Param("file", "", None, "linkage YAML file", kind="str"),
               Param("boom_angle_init", "rad", 0.0, "initial boom angle"),
               Param("arm_angle_init", "rad", -1.5, "initial arm angle"),
@@ -138,7 +149,9 @@ class ExcavatorLinkage(Component):
                     "nonnegative", "table"),
               Param("payload", "kg", 0.0, "payload in the bucket", "nonnegative"),
               Param("tip_force_x", "N", 0.0, "external tip force x when tip_fx is free"),
-              Param("tip_force_z", "N", 0.0, "external tip force z when tip_fz is free"))
+              Param("tip_force_z", "N", 0.0, "external tip force z when tip_fz is free"),
+              Param("tip_moment", "N*m", 0.0, "external moment on the bucket when tip_m is "
+                    "free"))
     states = (State("q_boom", "rad", "diff", 1.0, "boom angle"),
               State("q_arm", "rad", "diff", 1.0, "arm angle"),
               State("q_bucket", "rad", "diff", 1.0, "bucket angle"),
@@ -153,11 +166,12 @@ class ExcavatorLinkage(Component):
     free_to_ground = ("boom_cyl", "arm_cyl", "bucket_cyl")
     kernel = linkage_pose_kernel
     post_kernel = linkage_dynamics_kernel
-    post_inputs = ("tip_fx", "tip_fz", "payload")
+    post_inputs = ("tip_fx", "tip_fz", "payload", "tip_m")
     # dq/dt = w reads only the joint state; joint j's equation of motion reads
     # the force of its own cylinder, the tip force and the payload
     row_ports = {**{f"q_{j}": () for j in JOINTS},
-                 **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz", "payload") for j in JOINTS}}
+                 **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz", "payload", "tip_m")
+                    for j in JOINTS}}
     linkage = None
 
     def bind(self, base_dir: str | None) -> list[tuple[str, str]]:
@@ -195,4 +209,4 @@ class ExcavatorLinkage(Component):
         if self.linkage is None:
             raise RuntimeError(f"linkage {self.name!r}: file not loaded (bind() not called)")
         return list(self.linkage.G) + list(self["joint_damping"]) + [
-            self["payload"], self["tip_force_x"], self["tip_force_z"]]
+            self["payload"], self["tip_force_x"], self["tip_force_z"], self["tip_moment"]]

@@ -89,6 +89,7 @@ def terrain_slope(tx, tz, x):
 
 
 INCLUSION_EDGE = 0.02    # m: width of the smoothed edge of a hard inclusion
+TURNING_DEPTH = 0.05     # m: the tip's depth over which the turning resistance sets in
 
 
 @njit(cache=True)
@@ -100,10 +101,18 @@ def _window(v, lo, hi):
 
 
 @njit(cache=True)
+def turning_ramp(depth):
+    """The share of the turning resistance at tip depth ``depth`` [m]: 0 in
+    the air (exactly), 1 from 5.25 cm deep, straight between
+    (``(clip(d / 5 cm, 0.05, 1) - 0.05) / 0.95``, corners rounded)."""
+    return (smooth_clip(depth / TURNING_DEPTH, 0.05, 1.0, 0.05) - 0.05) / 0.95
+
+
+@njit(cache=True)
 def soil_kernel(t, y, yp, res, w, P, I):
     x, z, vx, vz, th = w[I[0]], w[I[1]], w[I[2]], w[I[3]], w[I[4]]
-    s = I[9]
-    o = I[10]
+    s = I[11]
+    o = I[12]
     phi, delta, c, gam, wdt, cap, tooth, v_eps, ca = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8]
     n = int(P[9])
     tx = P[10:10 + n]
@@ -143,6 +152,12 @@ def soil_kernel(t, y, yp, res, w, P, I):
     fill = smooth_clip(1.0 - vs / cap, 0.0, 1.0, 0.02)
     res[s] = yp[s] - wdt * depth * (speed - v_eps) * fill
     w[I[8]] = depth
+    c_w = P[21 + 2 * n]
+    if c_w > 0.0:            # the soil resists the bucket's body turning in it
+        rate = P[22 + 2 * n] if I[9] < 0 else w[I[9]]
+        w[I[10]] = -c_w * turning_ramp(depth) * rate * P[20 + 2 * n]
+    else:
+        w[I[10]] = 0.0
     w[o] = rho
     w[o + 1] = f
     w[o + 2] = alpha
@@ -157,7 +172,9 @@ class FEESoil(Component):
     (signal in: from an ``excavator_linkage``); ``fx``, ``fz`` (signal out,
     N: join to the linkage's ``tip_fx``, ``tip_fz``); ``payload`` (signal
     out, kg: join to the linkage's ``payload``); ``depth`` (signal out, m:
-    the tip's depth d below the surface, e.g. for a digging controller).
+    the tip's depth d below the surface, e.g. for a digging controller);
+    ``bucket_rate`` (signal in, rad/s, optional) and ``m`` (signal out, N m):
+    the turning resistance below.
     States: ``swept_volume`` V_s [m^3] (differential).
     Parameters: ``phi`` soil friction angle, ``delta`` soil-tool friction
     angle [rad]; ``cohesion`` c [Pa]; ``adhesion`` c_a [Pa] (soil-tool, 0);
@@ -237,6 +254,18 @@ class FEESoil(Component):
     which the second wedge leaves out); one lifted to the box top meets F,
     so raising the bucket over a hard patch relieves it. Default k = 1 (none).
 
+    Turning resistance (``rotation_damping`` c_w [N m s/rad], default 0:
+    none; ports ``bucket_rate`` in, from the linkage's ``bucket_rate``, and
+    ``m`` out, to its ``tip_m``): the soil resists the bucket's body turning
+    in it, a moment against the bucket's absolute rotation rate w, set in
+    over the tip's first 5 cm of depth::
+
+        M = -c_w ramp(d / 5 cm) w
+        ramp(u) = (clip(u, 0.05, 1) - 0.05) / 0.95   (corners rounded over 0.05; 0 at d = 0)
+
+    (the FEE acts at the tip and has no such term; the held-out sandy-loam
+    digs' moment residual follows w at 7.8 and 8.0 kN m s/rad, docs/soil.md).
+
     Outputs: ``rake`` [rad], ``force`` [N], ``slope`` [rad].
     """
     type_name = "fee_soil"
@@ -245,7 +274,11 @@ class FEESoil(Component):
              Port("fx", SIGNAL_OUT, "soil force on the tip x [N]"),
              Port("fz", SIGNAL_OUT, "soil force on the tip z [N]"),
              Port("payload", SIGNAL_OUT, "soil mass carried in the bucket [kg]"),
-             Port("depth", SIGNAL_OUT, "depth of the tooth tip below the surface [m]"))
+             Port("depth", SIGNAL_OUT, "depth of the tooth tip below the surface [m]"),
+             Port("bucket_rate", SIGNAL_IN, "the bucket's absolute rotation rate [rad/s]",
+                  "rotation_rate"),
+             Port("m", SIGNAL_OUT, "soil moment on the bucket [N m] (join to the linkage's "
+                  "tip_m)"))
     params = (Param("phi", "rad", None, "soil internal friction angle", "positive"),
               Param("delta", "rad", None, "soil-tool friction angle", "nonnegative"),
               Param("cohesion", "Pa", 0.0, "cohesion", "nonnegative"),
@@ -274,7 +307,11 @@ class FEESoil(Component):
               Param("soil_name", "", "", "the soil type this model is of, as a log's meta "
                     "names it (the text before the first comma; empty: any)", kind="str"),
               Param("present", "1", 1.0, "1: the run digs in this soil, 0: not (set per log "
-                    "from its meta when soil_name is given)", "nonnegative"))
+                    "from its meta when soil_name is given)", "nonnegative"),
+              Param("rotation_damping", "N*m*s/rad", 0.0, "the soil's resistance to the "
+                    "bucket turning in it: a moment -c_w w (0: none)", "nonnegative"),
+              Param("rotation_rate", "rad/s", 0.0, "the bucket's rotation rate when "
+                    "bucket_rate is free"))
     states = (State("swept_volume", "m^3", "diff", 1e-2, "soil swept by the bucket"),)
     outputs = (Output("rake", "rad"), Output("force", "N"), Output("slope", "rad"))
     kernel = soil_kernel
@@ -296,4 +333,5 @@ class FEESoil(Component):
                 self["adhesion"], float(tx.size)] + list(tx) + list(tz) + \
             [self["inclusion_factor"], *self["inclusion_x"], *self["inclusion_z"],
              self["critical_depth"], self["surcharge"], self["rake_offset"],
-             self["fill_relief"], self["fill_exponent"], self["present"]]
+             self["fill_relief"], self["fill_exponent"], self["present"],
+             self["rotation_damping"], self["rotation_rate"]]

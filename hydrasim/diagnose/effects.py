@@ -37,6 +37,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | soil_surcharge | each soil model | ``surcharge`` [1] (share of the swept soil on the wedge, refit) |
 | soil_rake_offset | each soil model | ``rake_offset`` [rad] (added to the tooth's inclination, refit) |
 | soil_fill_relief | each soil model | ``fill_relief`` [1] (the cutting force's share lost with a full bucket, refit) |
+| soil_turning | each soil model | ``rotation_damping`` [N m s/rad] (the soil's moment against the bucket's rotation) |
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
@@ -175,6 +176,11 @@ def _soil(circuit, name, c) -> list[Candidate]:
         circuit, [f"{name}.fill_relief"], 0.0, 0.95, k)], [k], [k + 0.3 if k < 0.6 else 0.5 * k],
         "fill relief: the cutting force falls as the bucket comes full, "
         "1 - k (V_held / capacity)^n (the declared share refitted; n as declared)"))
+    out.append(_offered(circuit, "soil_turning", name, [f"{name}.rotation_damping"],
+                        c["rotation_damping"], 4e3, 10.0, 1e5,
+                        "turning resistance: the soil resists the bucket's body turning in "
+                        "it, a moment against the bucket's rotation rate (curl and dump in "
+                        "the soil read harder than the tip force alone)"))
     return out
 
 

@@ -121,6 +121,7 @@ class DigGeometry:
     payload_wrench: np.ndarray = None
     capacity: float = 1.0
     inclination: np.ndarray = None   # the tooth's from the horizontal before the offset [rad]
+    bucket_rate: np.ndarray = None   # the bucket's absolute rotation rate [rad/s]
 
     def with_rake_offset(self, offset: float) -> "DigGeometry":
         """The same dig with the rake of a ``fee_soil`` whose ``rake_offset`` is
@@ -149,11 +150,13 @@ class DigGeometry:
         pw = None
         if all(g.payload_wrench is not None for g in digs):
             pw = np.vstack([g.payload_wrench for g in digs])
-        inc = None
+        inc = rate = None
         if all(g.inclination is not None for g in digs):
             inc = np.concatenate([g.inclination for g in digs])
+        if all(g.bucket_rate is not None for g in digs):
+            rate = np.concatenate([g.bucket_rate for g in digs])
         return cls(np.concatenate(t), width=first.width, payload_wrench=pw,
-                   capacity=first.capacity, inclination=inc, **arrays)
+                   capacity=first.capacity, inclination=inc, bucket_rate=rate, **arrays)
 
     def in_soil(self, min_depth: float = 0.02) -> np.ndarray:
         return self.depth > min_depth
@@ -285,8 +288,9 @@ def from_log(machine: Machine, log, terrain: Terrain | None = None) -> DigGeomet
             per_kg[k] = S.tip_wrench(lk, q[k], zero, 0.0, *r) - S.tip_wrench(lk, q[k], zero,
                                                                               1.0, *r)
     power = np.sum(F * np.gradient(lengths, t, axis=0), axis=1)
+    rate = qd_f.sum(axis=1) if qd_f is not None else qd.sum(axis=1)
     return DigGeometry(t, x, z, vx, vz, depth, alpha, rake, vs, W[:, 0], W[:, 1],
-                       W[:, 2], power, machine.width, per_kg, machine.capacity, inc)
+                       W[:, 2], power, machine.width, per_kg, machine.capacity, inc, rate)
 
 
 def terrain_after(result, terrain: Terrain, linkage: str = "att") -> Terrain:

@@ -107,6 +107,8 @@ class SoilFit:
     fill_exponent: float = 8.0      # n [1]
     critical_depth: float = 0.0     # [m], held (0: none)
     fill_from: tuple = ()           # the types whose fill relief it borrowed (none: its own)
+    rotation_damping: float = 0.0   # c_w [N m s/rad]: the turning resistance (0: none)
+    rotation_damping_std: float = 0.0
 
 
 
@@ -127,22 +129,30 @@ class SoilsFit:
         return {"phi": float(v[0]), "delta": float(v[1]), "cohesion": float(v[2]),
                 "density": float(v[3]), "critical_depth": f.critical_depth,
                 "surcharge": 0.0, "rake_offset": f.rake_offset,
-                "fill_relief": f.fill_relief, "fill_exponent": f.fill_exponent}
+                "fill_relief": f.fill_relief, "fill_exponent": f.fill_exponent,
+                "rotation_damping": f.rotation_damping}
 
     def predict_wrench(self, soil: str, geom, mask=None) -> np.ndarray:
         """Tip wrench (fx, fz [N], moment [N m]) the payload-free inverse dynamics would
         read on ``geom`` in soil type ``soil``."""
         f = self.soils[soil]
-        return model_wrench(geom, f.values, mask, f.rake_offset, f.fill_relief,
-                            f.fill_exponent, f.critical_depth)
+        W = model_wrench(geom, f.values, mask, f.rake_offset, f.fill_relief,
+                         f.fill_exponent, f.critical_depth)
+        if f.rotation_damping > 0 and geom.bucket_rate is not None:
+            m = np.ones(len(geom.t), bool) if mask is None else np.asarray(mask, bool)
+            W[:, 2] -= f.rotation_damping * _turning(geom, m)
+        return W
 
     def law_text(self, soil: str) -> str:
         f = self.soils[soil]
         k = (f"{f.fill_relief:.3f} (borrowed from the {' and '.join(f.fill_from)}: this "
              "type's bucket never fills)"
              if f.fill_from else f"{f.fill_relief:.3f} +- {f.fill_relief_std:.3f}")
+        turn = (f", turning resistance {f.rotation_damping / 1e3:.2f} +- "
+                f"{f.rotation_damping_std / 1e3:.2f} kN m s/rad" if f.rotation_damping > 0
+                else "")
         return (f"rake offset {math.degrees(f.rake_offset):.1f} deg, fill relief {k}, fill "
-                f"exponent {f.fill_exponent:g}")
+                f"exponent {f.fill_exponent:g}{turn}")
 
     @property
     def borrowed(self) -> bool:
@@ -262,10 +272,60 @@ def fills(geom, mask=None) -> bool:
     return bool(held.size) and float(held.max()) >= FULL * geom.capacity
 
 
+def _turning(geom, m) -> np.ndarray:
+    """ramp(d) w on the samples ``m``: the turning resistance's moment per
+    unit c_w, with its sign (:func:`hydrasim.components.soil.turning_ramp`)."""
+    from hydrasim.components.soil import turning_ramp
+    ramp = np.array([turning_ramp(float(d)) for d in geom.depth[m]])
+    return ramp * np.nan_to_num(geom.bucket_rate[m])
+
+
+def fit_turning(fit: SoilsFit, geoms: dict, masks: dict | None = None) -> SoilsFit:
+    """Each soil type's turning resistance c_w [N m s/rad] (the ``fee_soil``'s
+    ``rotation_damping``): the moment the digs' wrench carries beyond the
+    law's (the carried soil's; the FEE acts at the tip), against the bucket's
+    absolute rotation rate w on the fitted samples, by linear least squares
+    ``M_log - M_law = -c_w ramp(d) w`` (c_w >= 0). The force law is not
+    refitted: the tip force has no moment about the tip. Its standard error
+    treats the samples as independent (they are not: the interval is too
+    narrow by several times). A type without rates (a geometry not made by
+    :func:`hydrasim.soil.dig.from_log`) keeps 0."""
+    masks = masks or {}
+    for s, f in fit.soils.items():
+        g = geoms[s]
+        if g.bucket_rate is None:
+            continue
+        m = masks.get(s, E.default_mask(g))
+        m = np.asarray(m, bool) & np.isfinite(g.moment) & np.isfinite(g.bucket_rate)
+        f.rotation_damping = 0.0
+        y = g.moment[m] - fit.predict_wrench(s, g, m)[:, 2]
+        x = -_turning(g, m)
+        xx = float(x @ x)
+        if xx <= 0:
+            continue
+        c = max(float(x @ y) / xx, 0.0)
+        r = y - c * x
+        f.rotation_damping = c
+        f.rotation_damping_std = math.sqrt(float(r @ r) / max(len(r) - 1, 1) / xx)
+    return fit
+
+
 def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
                   grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
                   critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
-                  workers: int | None = None, share="auto", fill=None) -> SoilsFit:
+                  workers: int | None = None, share="auto", fill=None,
+                  turning: bool = True) -> SoilsFit:
+    """:func:`_fit_fee_soils` (the force law), then, with ``turning``, each
+    type's turning resistance from the moment (:func:`fit_turning`)."""
+    fit = _fit_fee_soils(geoms, masks, gamma, grid, exponents, refine, critical_depth, starts,
+                         seed, workers, share, fill)
+    return fit_turning(fit, geoms, masks) if turning else fit
+
+
+def _fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
+                   grid=RAKE_GRID, exponents=FILL_EXPONENTS, refine: float = 2.5,
+                   critical_depth: float = 0.0, starts: int = 12, seed: int = 0,
+                   workers: int | None = None, share="auto", fill=None) -> SoilsFit:
     """Fit the fill relief to digs grouped by soil type (see the module
     docstring). ``geoms``: soil type -> DigGeometry (digs of one type
     concatenated, :meth:`DigGeometry.concat`; each needs its
@@ -293,7 +353,7 @@ def fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0,
     elif share == "auto":
         share = True
     if not share and len(geoms) > 1:
-        parts = {s: fit_fee_soils({s: g}, {s: masks[s]} if s in masks else None, gamma, grid,
+        parts = {s: _fit_fee_soils({s: g}, {s: masks[s]} if s in masks else None, gamma, grid,
                                   exponents, refine, critical_depth, starts, seed, workers,
                                   share=True, fill=fill) for s, g in geoms.items()}
         return _each_own({s: p.soils[s] for s, p in parts.items()}, t0,
@@ -355,9 +415,9 @@ def _borrowing(geoms, masks, full, gamma, grid, exponents, refine, critical_dept
     def sub(names):
         return {s: masks[s] for s in names if s in masks} or None
 
-    own = fit_fee_soils({s: geoms[s] for s in full}, sub(full), *common,
+    own = _fit_fee_soils({s: geoms[s] for s in full}, sub(full), *common,
                         share=len(full) == 1)
-    law = own if len(full) == 1 else fit_fee_soils({s: geoms[s] for s in full}, sub(full),
+    law = own if len(full) == 1 else _fit_fee_soils({s: geoms[s] for s in full}, sub(full),
                                                    *common, share=True)
     ref = next(iter(law.soils.values()))
     soils = dict(own.soils)
@@ -366,7 +426,7 @@ def _borrowing(geoms, masks, full, gamma, grid, exponents, refine, critical_dept
     for s in geoms:
         if s in soils:
             continue
-        part = fit_fee_soils({s: geoms[s]}, sub([s]), *common, share=True,
+        part = _fit_fee_soils({s: geoms[s]}, sub([s]), *common, share=True,
                              fill=(ref.fill_relief, ref.fill_exponent, full))
         soils[s] = part.soils[s]
         profile.update({(s,) + k: v for k, v in part.profile.items()})
@@ -392,15 +452,15 @@ def geometries_by_soil(machine, logs, made: dict | None = None) -> dict:
 
 
 #: the soil model's outputs that a second soil adds to (through ``sum`` components)
-_SUMMED = ("fx", "fz", "payload")
+_SUMMED = ("fx", "fz", "payload", "m")
 
 
 def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
              template: str = "soil", template_soil: str | None = None):
     """Give ``circuit`` a second soil: a copy of the ``fee_soil`` ``template``
     named ``name``, for soil type ``soil_name``, with ``values`` (SI) set; its
-    inputs read what the template's read, and its ``fx``, ``fz`` and
-    ``payload`` are summed with the template's (a ``sum`` component each,
+    inputs read what the template's read, and its ``fx``, ``fz``,
+    ``payload`` and ``m`` are summed with the template's (a ``sum`` component each,
     ``NAME_fx`` ...) wherever those went. ``template_soil``: the template's own
     soil type (else it must have one). ``soil_name`` empty: the new model
     serves the logs whose soil no named model is for. Each log then runs in the
@@ -443,7 +503,8 @@ def add_soil(circuit, name: str, soil_name: str, values: dict | None = None,
 _WRITTEN = {"phi": ("deg", 180 / math.pi), "delta": ("deg", 180 / math.pi),
             "rake_offset": ("deg", 180 / math.pi), "cohesion": ("kPa", 1e-3),
             "density": ("kg/m^3", 1.0), "critical_depth": ("m", 1.0), "surcharge": ("", 1.0),
-            "fill_relief": ("", 1.0), "fill_exponent": ("", 1.0)}
+            "fill_relief": ("", 1.0), "fill_exponent": ("", 1.0),
+            "rotation_damping": ("N*m*s/rad", 1.0)}
 
 
 def _plain(v):
@@ -514,6 +575,9 @@ def variant_text(circuit, circuit_path: str, fit: SoilsFit, output: str,
                 note = (f"   # borrowed from the {' and '.join(f.fill_from)} (this type's "
                         "bucket never fills)"
                         if f.fill_from else f"   # +- {f.fill_relief_std:.2g}")
+            elif key == "rotation_damping":
+                note = (f"   # +- {f.rotation_damping_std:.2g} (the turning resistance, "
+                        "from the digs' moment)")
             lines.append(f"    {key}: {v}{note}")
         lines += [f"    {k}: {_flow(v)}" for k, v in keep.items()]
     inputs, outputs = {}, {}

@@ -21,7 +21,8 @@ with exactly the laws the DAE uses; their states (swept volume; phase,
 filtered force, time clear of the ground) advance by explicit Euler steps of
 the derivatives those kernels give. What the surrogate leaves out: the
 hydraulics (pressures, valves, pumps: the networks stand for them) and the
-linkage's inertia (loads are static). Its energy is the cylinders'
+linkage's inertia (loads are static), and a soil's turning resistance
+(``rotation_damping``: the soil kernel's bucket rate is left free at 0). Its energy is the cylinders'
 mechanical work ``int sum n_i |F_i v_i| dt``, not the pumps' shaft energy.
 """
 from __future__ import annotations
@@ -66,9 +67,12 @@ def _dig_loop(G, lims, P_s, P_c, W, scales, delays, n_cyl, q0, dt, n, hidden, a_
     """The surrogate dig, step by step (see the module docstring). Returns
     (steps, out of the ground, swept volume, work, stuck time, max depth) and
     the traces: tip x, tip z, depth, velocities, commands, loads."""
-    w_s = np.zeros(12)
+    w_s = np.zeros(13)
     w_c = np.zeros(12)
-    I_s = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, 0, 9], np.int64)
+    # the soil's ports (tip x, z, vx, vz, bucket angle in; fx, fz, payload, depth,
+    # bucket rate in (free: the surrogate's loads are static, no turning), moment
+    # out), its state, its outputs
+    I_s = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 0, 10], np.int64)
     I_c = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, 0, 9], np.int64)
     y_s, res_s, yp_s = np.zeros(1), np.zeros(1), np.zeros(1)
     y_c, res_c, yp_c = np.zeros(3), np.zeros(3), np.zeros(3)

@@ -109,3 +109,18 @@ def test_diagnose_finds_the_fill_relief(tmp_path):
     d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2, effects=DEEP_EFFECTS,
                  max_effects=1)
     assert found(d, "soil_fill_relief(soil)") == pytest.approx(0.45, rel=0.15)
+
+
+def test_diagnose_finds_the_turning_resistance(tmp_path):
+    """Digs made with the soil resisting the bucket's turning, replayed by the
+    soil circuit without it: the 1 m dig fitted, the surface dig held out
+    (both curl and dump the bucket in the soil). 25 kN m s/rad: at the
+    sandy-loam digs' 8 (soil.md) the loop names it first too and recovers
+    7.92, but the holdout without it reads only 1.31 % against the 1 % noise,
+    which no fit can halve (0.98 % after)."""
+    truth = {"soil.rotation_damping": 25e3}
+    fit = synthetic_dig(tmp_path, "dig_1m", truth, seed=5)
+    hold = synthetic_dig(tmp_path, "dig_surface", truth, seed=6)
+    d = diagnose(hydrasim.load_circuit(SOIL), [fit], [hold], workers=2,
+                 effects=DEEP_EFFECTS + ["soil_turning"], max_effects=1)
+    assert found(d, "soil_turning(soil)") == pytest.approx(25e3, rel=0.15)

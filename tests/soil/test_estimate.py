@@ -262,3 +262,43 @@ def test_dig_statistics_are_physical(dig):
     assert 20e3 < st["peak_force [N]"] < 160e3
     assert 0.3 < st["swept_volume [m^3]"] <= 1.0
     assert 0 < st["energy_in_soil [J]"] < st["energy [J]"]
+
+
+def test_the_turning_resistance_is_read_back_from_a_simulated_dig():
+    """dig_1m replayed through the soil circuit whose soil resists the
+    bucket's turning (rotation_damping 8 kN m s/rad; the free-air boom and
+    arm frictions), read back from the replay as if it were a field log: the
+    moment the inverse dynamics read beyond the payload's is the soil
+    component's own (3.2 kN m RMS in the soil, read to 0.44), and
+    fit_turning on the circuit's own force law returns the coefficient to
+    1 % (8.05); on the same replay without it, nought (0.04)."""
+    from hydrasim.soil import soil_types as ST
+    circuit = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    for name, f_c, v_eps in (("boom_cyl", 17.6e3, 0.05), ("boom_cyl_2", 17.6e3, 0.05),
+                             ("arm_cyl", 5.6e3, 0.02)):
+        circuit.component(name).values.update(coulomb_friction=f_c, friction_smoothing=v_eps)
+    soil = circuit.component("soil")
+    law = ST.SoilFit(np.array([soil["phi"], soil["delta"], soil["cohesion"], soil["density"]]),
+                     np.zeros(4), 0.0, 0, rake_offset=soil["rake_offset"],
+                     fill_relief=soil["fill_relief"], fill_exponent=soil["fill_exponent"],
+                     critical_depth=soil["critical_depth"])
+    log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    machine = Machine.from_circuit(circuit)
+    found = []
+    for c_w in (8e3, 0.0):
+        soil.values["rotation_damping"] = c_w
+        cmp = compare.compare(copy.deepcopy(circuit), log)
+        res = cmp.result
+        g = from_log(machine, compare.replay_log(cmp))
+        if c_w:
+            m_soil = np.interp(cmp.t, res.t, res["soil.m"])
+            payload = np.interp(cmp.t, res.t, res["soil.payload"])
+            inside = g.depth > 0.06
+            rms = np.sqrt(np.mean(m_soil[inside] ** 2))
+            err = np.sqrt(np.nanmean((g.moment - payload * g.payload_wrench[:, 2]
+                                      - m_soil)[inside] ** 2))
+            assert rms > 2e3 and err < 0.2 * rms, (rms, err)
+        fit = ST.fit_turning(ST.SoilsFit({None: copy.deepcopy(law)}), {None: g})
+        found.append(fit.soils[None].rotation_damping)
+    assert found[0] == pytest.approx(8e3, rel=0.05)
+    assert found[1] < 0.02 * 8e3

@@ -148,3 +148,26 @@ def test_hard_inclusion_adds_the_wedge_of_the_blade_inside_it(x_tip, z_tip, in_b
     if in_box:
         ref += 4.0 * soil.resistance(in_box, 1.1, rho)[0]
     assert r["soil.force"][-1] == pytest.approx(ref, rel=1e-6)
+
+
+def test_turning_resistance_opposes_the_buckets_rotation_in_the_soil():
+    """With rotation_damping c_w the soil puts M = -c_w ramp(d / 5 cm) w on
+    the bucket (w the linkage's bucket_rate), into the linkage's tip_m; in
+    the air, and with c_w = 0 (the default), nothing."""
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t_soil.yaml")
+    log = read_log(ROOT / "data" / "excavator-field" / "dig_1m.csv")
+    r0 = compare.compare(c, log).result
+    assert np.all(r0["soil.m"] == 0.0)
+    c.component("soil").values["rotation_damping"] = 8e3
+    r = compare.compare(c, log).result
+    d, w = r["soil.depth"], r["att.bucket_rate"]
+    ramp = (np.clip(d / 0.05, 0.05, 1.0) - 0.05) / 0.95
+    inside = d > 0.0526
+    np.testing.assert_allclose(r["soil.m"][inside], -8e3 * w[inside], rtol=1e-9, atol=1e-6)
+    assert np.all(r["soil.m"][d <= 0.0] == 0.0)
+    assert np.max(np.abs(r["soil.m"])) > 1e3                 # the bucket turns in the soil
+    mid = (d > 0.0051) & (d < 0.0474)                        # the ramp's straight part
+    np.testing.assert_allclose(r["soil.m"][mid], -8e3 * ramp[mid] * w[mid], rtol=1e-6,
+                               atol=1e-6)
+    assert np.all(np.sign(r["soil.m"][inside & (np.abs(w) > 0.05)]) ==
+                  -np.sign(w[inside & (np.abs(w) > 0.05)]))
