@@ -12,7 +12,7 @@
 extends: excavator_20t_soil.yaml
 name: FG-200 20 t excavator in sandy loam and loamy sand
 components:
-  soil: null                    # the pooled soil, with its eight connections
+  soil: null                    # the pooled soil, with its ten connections
   sandy_loam:
     type: fee_soil
     soil_name: sandy loam

@@ -27,9 +27,9 @@ def test_the_soil_circuit_is_the_datasheet_circuit_and_its_soil():
     assert soil.channels == base.channels
     assert soil.name == "FG-200 20 t excavator with soil"
     assert soil.settings == base.settings and soil.fluid == base.fluid
-    # every base connection kept, the soil's eight signals added
+    # every base connection kept, the soil's ten signals added (the turning moment's two)
     assert {(s, d) for s, d, _ in base.signals} < {(s, d) for s, d, _ in soil.signals}
-    assert len(soil.signals) == len(base.signals) + 8
+    assert len(soil.signals) == len(base.signals) + 10
     # where each part was declared
     assert soil.locations["soil"].file.endswith("excavator_20t_soil.yaml")
     assert soil.locations["pump1"].file.endswith("excavator_20t.yaml")

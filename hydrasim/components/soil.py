@@ -255,8 +255,9 @@ class FEESoil(Component):
     so raising the bucket over a hard patch relieves it. Default k = 1 (none).
 
     Turning resistance (``rotation_damping`` c_w [N m s/rad], default 0:
-    none; ports ``bucket_rate`` in, from the linkage's ``bucket_rate``, and
-    ``m`` out, to its ``tip_m``): the soil resists the bucket's body turning
+    none; ports ``bucket_rate`` in, from the linkage's ``bucket_rate`` (free:
+    the parameter ``rotation_rate`` [rad/s], 0), and ``m`` out, to its
+    ``tip_m``): the soil resists the bucket's body turning
     in it, a moment against the bucket's absolute rotation rate w, set in
     over the tip's first 5 cm of depth::
 
