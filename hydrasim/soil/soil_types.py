@@ -18,6 +18,11 @@ groups digs by the soil they name and fits, together:
   is that force along the component's direction plus the carried soil's
   weight (``gamma V_held payload_wrench``, as :mod:`hydrasim.soil.estimate`).
 
+Then, per soil type, the **turning resistance** (``fee_soil.rotation_damping``
+c_w, :func:`fit_turning`): the moment the wrench carries beyond the law's,
+against the bucket's absolute rotation rate w, ``M = -c_w ramp(d / 5 cm) w``
+(the held-out sandy-loam digs: 7.9-8.5 kN m s/rad, docs/soil.md).
+
 A type whose digs never fill the bucket (a shallow dig) cannot tell its fill
 relief: it then borrows the fill relief (k and n) of the types whose digs
 fill it, and fits its own strength and rake offset (``share="auto"``,
