@@ -21,7 +21,8 @@ replays in the terrain its meta records).
 sandy loam; dig_2m: loamy sand, loose, dry). The soil is then fitted by
 type (``hydrasim.soil.soil_types.fit_fee_soils``: a strength per soil type,
 the rake offset and the fill relief per type, or shared where a type's digs
-never fill the bucket) on the other two digs, and the
+never fill the bucket, and each type's turning resistance from the digs'
+moment) on the other two digs, and the
 held-out dig gets its own type's strength; when no fit dig is of its type
 it gets the other soil's, and the report says so. The circuit holds one
 ``fee_soil`` per soil type (``hydrasim.soil.soil_types.add_soil``) and each
