@@ -22,13 +22,20 @@ def friction_force(v, b, f_c, f_s, v_s, v_eps):
     return f
 
 
+@njit(cache=True)
+def seal_friction(f_p, p_a, p_b):
+    """The seals' pressure share of the Coulomb and breakaway friction [N]:
+    f_p (p_A + p_B), gauge chamber pressures [Pa] (none below atmosphere)."""
+    return f_p * (smooth_pos(p_a, 1e3) + smooth_pos(p_b, 1e3))
+
+
 def sliding_friction(v, p_a, p_b, law) -> float:
     """The friction [N] of :meth:`Cylinder.friction_law` ``law`` at speed v
     [m/s] and gauge chamber pressures p_A, p_B [Pa] (as the cylinder's
-    kernel: the seals' share f_p (p_A + p_B) added to F_c and F_s)."""
+    kernel: :func:`seal_friction` added to F_c and F_s)."""
     b, f_c, f_s, v_s, v_eps, f_p = law
     if f_p > 0.0:
-        seal = f_p * (smooth_pos(p_a, 1e3) + smooth_pos(p_b, 1e3))
+        seal = seal_friction(f_p, p_a, p_b)
         f_c, f_s = f_c + seal, f_s + seal
     return friction_force(v, b, f_c, f_s, v_s, v_eps)
 
@@ -73,7 +80,7 @@ def cylinder_kernel(t, y, yp, res, w, P, I):
     q_leak = k_leak * (p_a - p_b)
     f_p = P[22]
     if f_p > 0.0:                            # seals pressed harder by the chamber pressures
-        p_seal = f_p * (smooth_pos(p_a - p_amb, 1e3) + smooth_pos(p_b - p_amb, 1e3))
+        p_seal = seal_friction(f_p, p_a - p_amb, p_b - p_amb)
         f_c += p_seal
         f_s += p_seal
     w[na + 1] += -a_a * v - q_leak

@@ -168,7 +168,7 @@ class ExcavatorLinkage(Component):
     post_kernel = linkage_dynamics_kernel
     post_inputs = ("tip_fx", "tip_fz", "payload", "tip_m")
     # dq/dt = w reads only the joint state; joint j's equation of motion reads
-    # the force of its own cylinder, the tip force and the payload
+    # the force of its own cylinder, the tip force and moment and the payload
     row_ports = {**{f"q_{j}": () for j in JOINTS},
                  **{f"w_{j}": (f"{j}_cyl", "tip_fx", "tip_fz", "payload", "tip_m")
                     for j in JOINTS}}
