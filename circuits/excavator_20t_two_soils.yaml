@@ -7,7 +7,8 @@
 # A log replays in the soil its meta names (the other model absent); a log that
 # names no soil meets both as declared. Force RMS against the digs' tip forces
 # (the linkage's inverse dynamics less the cylinders' friction, 2026-12-18)
-# 4.64 kN (sandy loam, 975 samples) and 5.08 kN (loamy sand, 710); by the
+# 3.94 kN (sandy loam, 975 samples; 4.64 kN with the offset held at the old
+# profile grid's 40 + 2.5 deg edge) and 5.08 kN (loamy sand, 710); by the
 # inverse statics, before: 6.10 and 7.13 kN, against the pooled soil's 10.4 kN.
 extends: excavator_20t_soil.yaml
 name: FG-200 20 t excavator in sandy loam and loamy sand
@@ -16,13 +17,13 @@ components:
   sandy_loam:
     type: fee_soil
     soil_name: sandy loam
-    phi: 22.90 deg              # +- 0.46
-    delta: 22.62 deg            # +- 0.16
-    cohesion: 6.82 kPa          # +- 0.23
+    phi: 24.27 deg              # +- 0.38
+    delta: 22.65 deg            # +- 0.14
+    cohesion: 6.12 kPa          # +- 0.19
     density: 1700 kg/m^3        # held
     surcharge: 0
-    rake_offset: 42.5 deg       # the offset grid's edge (docs/soil.md)
-    fill_relief: 0.563          # +- 0.005
+    rake_offset: 90 deg         # the rake at 90 deg throughout: a vertical blade (docs/soil.md)
+    fill_relief: 0.580          # +- 0.004
     fill_exponent: 8
     rotation_damping: 3.11 kN*m*s/rad  # +- 0.43 (turning resistance, from the digs' moment; 2026-12-18)
     width: 1.1 m

@@ -294,6 +294,32 @@ def fit_fee_deep(geom, mask=None, surcharge: float = 1.0, grid=DEEP_GRID, **kw) 
 
 #: rake offsets [deg] the profile of :func:`fit_fee_rake` tries first
 RAKE_GRID = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+#: how far [deg] a rake-offset profile walks past its grid's edge: from 90 deg on
+#: every tooth inclination is clipped to the 90 deg rake (a vertical blade)
+OFFSET_LIMITS = (-45.0, 90.0)
+
+
+def walk_offsets(grid, best, run, limits=OFFSET_LIMITS) -> None:
+    """Walk a rake-offset profile past its grid's edge while its best point
+    lies on that edge: ``run(offsets)`` fits the given offsets [deg],
+    ``best()`` returns the best offset so far. A best point on the edge of
+    the grid is no optimum: the grid, not the logs, stopped it (the sandy
+    loam of dig_1m sits on the 40 deg edge and wants 75 deg or more). The
+    walk steps by the grid's spacing and stops at ``limits`` [deg] or where
+    the profile turns up."""
+    pts = sorted(float(g) for g in grid)
+    step = min((b - a for a, b in zip(pts, pts[1:])), default=5.0)
+    lo, hi = pts[0], pts[-1]
+    while True:
+        b = best()
+        if abs(b - hi) < 1e-9 and hi + step <= limits[1] + 1e-9:
+            hi += step
+            run((hi,))
+        elif abs(b - lo) < 1e-9 and lo - step >= limits[0] - 1e-9:
+            lo -= step
+            run((lo,))
+        else:
+            return
 
 
 def _deep_at_offset(args):
@@ -309,7 +335,8 @@ def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, workers: int | None 
     """The deep-cut law (:func:`fit_fee_deep`, ``kw``) with the rake offset of
     the ``fee_soil`` component by its profile: the rake the soil sees is the
     tooth's inclination plus an offset (limited to 15..90 deg). Fitted at the
-    offsets of ``grid`` [deg], then at +-``refine`` [deg] around the best; the
+    offsets of ``grid`` [deg], past its edge while the best lies on it
+    (:func:`walk_offsets`), then at +-``refine`` [deg] around the best; the
     least residual wins. ``geom`` needs its ``inclination`` (as
     :func:`hydrasim.soil.dig.from_log` gives). The profile's points run in
     ``workers`` processes (default: every core; 1: in this process; the
@@ -331,8 +358,12 @@ def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, workers: int | None 
         fits.update(done)
     try:
         run(grid)
-        b = math.degrees(min(fits.values(), key=lambda f: f.rms).rake_offset)
-        run((b - refine, b + refine))
+
+        def best():
+            return math.degrees(min(fits.values(), key=lambda f: f.rms).rake_offset)
+        walk_offsets(grid, best, run)
+        b = best()
+        run([o for o in (b - refine, b + refine) if OFFSET_LIMITS[0] <= o <= OFFSET_LIMITS[1]])
     finally:
         if pool:
             pool.shutdown()

@@ -38,7 +38,8 @@ Fit: least squares with the exact Jacobian (the FEE's partials from
 :func:`hydrasim.soil.estimate.fee_wrench_jacobian` scaled by the fill
 factor; ``dW/dk = -(V/cap)^n W_cut``), from several starts; the rake
 offset and the exponent by their profile (a grid, the points in a process
-per core), the offset then refined by +-2.5 deg. Intervals from
+per core, walked past its edge while the best offset lies on it), the
+offset then refined by +-2.5 deg. Intervals from
 ``s^2 (J^T J)^-1`` (the samples' residuals are autocorrelated: the real
 intervals are wider, as for the other estimators).
 """
@@ -336,7 +337,9 @@ def _fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0
     concatenated, :meth:`DigGeometry.concat`; each needs its
     ``inclination``); ``masks``: the samples used per type (default
     :func:`hydrasim.soil.estimate.default_mask`); ``gamma`` [kg/m^3] held;
-    ``grid`` rake offsets [deg] and ``exponents`` by their profile;
+    ``grid`` rake offsets [deg] (walked past its edge while the best lies
+    on it: :func:`hydrasim.soil.estimate.walk_offsets`) and ``exponents`` by
+    their profile;
     ``critical_depth`` [m] held (0: none). ``share``: True, one rake offset
     and fill relief for every type; False, each type its own; "auto" (the
     default): each its own when every type's digs fill the bucket
@@ -394,8 +397,11 @@ def _fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0
     pool = ProcessPoolExecutor(min(workers, len(grid) * len(exponents))) if workers > 1 else None
     try:
         run([(o, n) for o in grid for n in exponents], pool)
+        E.walk_offsets(grid, lambda: min(results, key=lambda key: results[key][-1])[0],
+                       lambda offsets: run([(o, n) for o in offsets for n in exponents], pool))
         (o_best, n_best) = min(results, key=lambda key: results[key][-1])
-        run([(o_best - refine, n_best), (o_best + refine, n_best)], pool)
+        lo, hi = E.OFFSET_LIMITS
+        run([(o, n_best) for o in (o_best - refine, o_best + refine) if lo <= o <= hi], pool)
     finally:
         if pool:
             pool.shutdown()

@@ -153,6 +153,40 @@ def test_the_profile_in_processes_changes_nothing(machine, logs):
     np.testing.assert_array_equal(one.soils["a"].values, two.soils["a"].values)
 
 
+def test_an_offset_beyond_the_grid_is_walked_to(machine, logs):
+    """Wrenches made with a 42.5 deg offset, fitted on a grid that ends at 20
+    deg: the profile walks past its edge (30, 40, 50 deg) and refines to the
+    offset; the strengths within 10 % (the sandy loam of dig_1m sat on the
+    old grid's 40 deg edge)."""
+    true = math.radians(42.5)
+    g = noisy(from_log(machine, logs["dig_1m"]),
+              T.model_wrench(from_log(machine, logs["dig_1m"]), SOIL_A, None, true, RELIEF,
+                             EXPONENT), 5)
+    fit = T.fit_fee_soils({"a": g}, grid=(0.0, 10.0, 20.0), exponents=(8.0,), workers=2)
+    f = fit.soils["a"]
+    assert f.rake_offset == pytest.approx(true, abs=1e-9)
+    assert {50.0, 37.5, 42.5} <= {k[0] for k in fit.profile}
+    assert (np.abs(f.values - SOIL_A)[:3] / SOIL_A[:3]).max() < 0.10
+
+
+def test_the_offset_walk_stops_at_the_turn_the_flat_and_the_limit():
+    """walk_offsets on made-up profiles: a minimum at 63 deg beyond a grid
+    ending at 20 is walked to 60 then 70 and stops; a profile flat from 75
+    deg (every rake clipped at 90 deg) stops one step into the flat; one falling all the
+    way stops at the 90 deg limit; one whose best is at the grid's low end
+    walks down."""
+    def walk(cost, grid=(0.0, 10.0, 20.0)):
+        seen = {g: cost(g) for g in grid}
+        E.walk_offsets(grid, lambda: min(seen, key=lambda o: seen[o]),
+                       lambda offs: seen.update({o: cost(o) for o in offs}))
+        return min(seen, key=lambda o: seen[o]), max(seen), min(seen)
+    assert walk(lambda o: (o - 63.0) ** 2) == (60.0, 70.0, 0.0)
+    best, top, _ = walk(lambda o: max(75.0 - o, 0.0))
+    assert best == 80.0 and top == 90.0
+    assert walk(lambda o: -o) == (90.0, 90.0, 0.0)
+    assert walk(lambda o: (o + 17.0) ** 2) == (-20.0, 20.0, -30.0)
+
+
 def test_fee_soil_applies_the_fill_law():
     """The component's force on a simulated dig is the FEE at the reported
     depth and rake times 1 - k (V_held / capacity)^n."""
