@@ -63,7 +63,9 @@ One round:
    later effects' joint refits) includes "off" is refitted out, and goes if
    the holdout cost rises by less than ``min_gain`` without it (the mirror
    of the adding rule); one the holdout still needs stays and is reported
-   (:attr:`Diagnosis.faded`), and the next faded one is tried.
+   (:attr:`Diagnosis.faded`), and the next faded one is tried. One accepted
+   on the fit logs' AIC because the holdout is blind to it is judged by that
+   AIC here too (the holdout would let it go whatever it does).
 """
 from __future__ import annotations
 
@@ -434,7 +436,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             rnd.accepted = name
             path, pending = chosen, nxt
         accepted, params, values, ci = path.accepted, path.params, path.values, path.ci
-        cost_hold, rounds = path.cost_hold, path.rounds
+        cost_hold, rounds, cost_fit = path.cost_hold, path.rounds, path.cost_fit
         dropped: list[tuple[str, float]] = []
         if holdout and accepted:
             if _faded(accepted, ci, len(start_params)):
@@ -445,7 +447,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                 return calibrate(circuit, fit_logs, ps, channels=channels, rtol=rtol,
                                  holdout=holdout, coarse=coarse, report_start=False, pool=pool)
             accepted, params, values, ci, cost_hold, gone = _backward(
-                accepted, params, values, ci, cost_hold, len(start_params), refit, min_gain)
+                accepted, params, values, ci, cost_hold, len(start_params), refit, min_gain,
+                path.blind, cost_fit)
             dropped.extend(gone)
         after_fit = _metrics_of(circuit, fit_logs, params, values, channels, rtol, pool)
         after_hold = _metrics_of(circuit, holdout, params, values, channels, rtol, pool)
@@ -540,13 +543,14 @@ class _Path:
     gridded: set              # command delays already probed on the coarse grid
     lib: list
     rounds: list
+    blind: set = field(default_factory=set)   # accepted on the fit logs' AIC (holdout blind)
 
     def branch(self) -> "_Path":
         """A copy to follow one choice without touching this one."""
         return _Path(list(self.params), self.values.copy(), self.ci.copy(), self.cost_fit,
                      self.cost_hold, list(self.accepted), set(self.rejected),
                      set(self.runners_up), set(self.gridded), copy.deepcopy(self.lib),
-                     list(self.rounds))
+                     list(self.rounds), set(self.blind))
 
     def accept(self, c: Candidate, entry: dict, holdout: bool) -> None:
         cal = entry["cal"]
@@ -556,6 +560,8 @@ class _Path:
         self.cost_fit = cal.cost
         self.cost_hold = cal.holdout_cost_after if holdout else math.nan
         self.runners_up.discard(c.name)
+        if entry.get("blind"):
+            self.blind.add(c.name)
 
 
 def _close_second(tried: list[dict], best, share: float):
@@ -752,11 +758,15 @@ def _round(ctx: _Context, path: _Path):
 def _aic_gain(cost_fit: float, cal, k: int) -> float:
     """The share by which adding k parameters lowers the fit logs' AIC (with
     the effective number of residuals m: ``m ln(2 cost / n) + 2 k``), as a
-    cost ratio: ``1 - exp((AIC_new - AIC_old) / m)``."""
-    m = cal.n_effective
-    aic_old = m * math.log(2 * cost_fit / cal.n_samples)
-    aic_new = m * math.log(2 * cal.cost / cal.n_samples) + 2 * k
-    return 1.0 - math.exp((aic_new - aic_old) / m)
+    cost ratio: ``1 - exp((AIC_new - AIC_old) / m)`` = ``1 - (cost_new /
+    cost_old) exp(2 k / m)``, from the fit cost ``cost_fit`` without them to
+    ``cal.cost`` with them."""
+    return _aic_share(cost_fit, cal.cost, k, cal.n_effective)
+
+
+def _aic_share(cost_without: float, cost_with: float, k: int, m: float) -> float:
+    """:func:`_aic_gain` from the two costs and the effective residual count m."""
+    return 1.0 - cost_with / cost_without * math.exp(2 * k / m)
 
 
 #: a fitted candidate is "unseen" by the holdout logs when switching it off there
@@ -789,13 +799,19 @@ def _blind(ctx, params, chosen, cals) -> list[bool]:
     return out
 
 
-def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain):
+def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain,
+              blind=frozenset(), cost_fit=math.nan):
     """The backward step: each accepted effect whose interval includes "off"
     (after the later effects' joint refits) is refitted out (``refit(params)``
-    returns a :class:`Calibration` with its holdout cost) and goes if the
-    holdout cost rises by less than ``min_gain`` without it; one the holdout
-    still needs stays, and the next faded one is tried. Returns (accepted,
-    params, values, ci, holdout cost, [(dropped name, holdout change)])."""
+    returns a :class:`Calibration` with its costs) and goes if the holdout
+    cost rises by less than ``min_gain`` without it; one the holdout still
+    needs stays, and the next faded one is tried. An effect accepted on the
+    fit logs' AIC because the holdout is blind to it (named in ``blind``) is
+    judged as it was accepted: it stays if its AIC gain over the refit
+    without it (fit cost ``cost_fit`` with it) is at least ``min_gain``; the
+    holdout, which cannot see it, would let it go whatever it does. Returns
+    (accepted, params, values, ci, holdout cost, [(dropped name, holdout
+    change)])."""
     accepted, dropped, needed = list(accepted), [], set()
     while True:
         faded = [j for j in _faded(accepted, ci, k0) if accepted[j].name not in needed]
@@ -803,17 +819,22 @@ def _backward(accepted, params, values, ci, cost_hold, k0, refit, min_gain):
             return accepted, params, values, ci, cost_hold, dropped
         j = faded[0]
         i0 = k0 + sum(len(a.params) for a in accepted[:j])
-        ps = params[:i0] + params[i0 + len(accepted[j].params):]
+        k = len(accepted[j].params)
+        ps = params[:i0] + params[i0 + k:]
         cal = refit(ps)
         change = cal.holdout_cost_after / cost_hold - 1.0
-        if change > min_gain:
-            needed.add(accepted[j].name)      # the holdout needs it: it stays (reported)
+        if accepted[j].name in blind:
+            keep = _aic_share(cal.cost, cost_fit, k, cal.n_effective) >= min_gain
+        else:
+            keep = change > min_gain
+        if keep:
+            needed.add(accepted[j].name)      # still needed: it stays (reported)
             continue
         dropped.append((accepted[j].name, change))
         del accepted[j]
         params = [_with_nominal(p, v) for p, v in zip(ps, cal.values)]
         values, ci = cal.values, cal.ci95
-        cost_hold = cal.holdout_cost_after
+        cost_hold, cost_fit = cal.holdout_cost_after, cal.cost
 
 
 def _base_runs(circuit, logs, params, values, channels, rtol):

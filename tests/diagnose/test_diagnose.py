@@ -295,15 +295,41 @@ def test_the_backward_step_tries_every_faded_effect():
         asked.append([p.key for p in ps])
         if ps[0].key == coul.params[0].key:                     # viscous left out
             return SimpleNamespace(holdout_cost_after=1.10, values=np.array([1500.0]),
-                                   ci95=np.array([[1400.0, 1600.0]]))
+                                   ci95=np.array([[1400.0, 1600.0]]), cost=5.0)
         return SimpleNamespace(holdout_cost_after=1.01, values=np.array([2.0]),
-                               ci95=np.array([[-1.0, 4600.0]]))
+                               ci95=np.array([[-1.0, 4600.0]]), cost=5.0)
     acc, ps, values, ci_out, cost, dropped = _backward(
         [visc, coul], params, np.array([2.0, 800.0]), ci, 1.0, 0, refit, 0.03)
     assert asked == [[coul.params[0].key], [visc.params[0].key]]
     assert [a.name for a in acc] == ["viscous_friction(cyl)"]
     assert [p.key for p in ps] == [visc.params[0].key] and values.tolist() == [2.0]
     assert dropped == [("coulomb_friction(cyl)", pytest.approx(0.01))] and cost == 1.01
+
+
+def test_the_backward_step_judges_an_effect_the_holdout_is_blind_to_by_the_fit_logs():
+    """An effect accepted on the fit logs' AIC (the holdout blind to it) whose
+    final interval includes "off": refitted out, the holdout cost does not
+    move (+0.1 %: blind) but the fit cost doubles, so it stays; the same
+    numbers for an effect the holdout sees let it go, and a blind one whose
+    refit costs the fit logs 1 % goes too."""
+    from types import SimpleNamespace
+    from hydrasim.diagnose.effects import candidates
+    from hydrasim.diagnose.loop import _backward
+    visc = {x.name: x for x in candidates(hydrasim.load_circuit(CIRCUIT))}[
+        "viscous_friction(cyl)"]
+    ci = np.array([[-1.0, 4600.0]])
+
+    def refit(fit_cost):
+        return lambda ps: SimpleNamespace(holdout_cost_after=1.001, values=np.array([]),
+                                          ci95=np.zeros((0, 2)), cost=fit_cost,
+                                          n_effective=400.0)
+    args = ([visc], visc.params, np.array([2.0]), ci, 1.0, 0)
+    acc, *_, dropped = _backward(*args, refit(2.0), 0.03, {visc.name}, 1.0)
+    assert [a.name for a in acc] == [visc.name] and dropped == []
+    acc, *_, dropped = _backward(*args, refit(2.0), 0.03, set(), 1.0)
+    assert acc == [] and [d[0] for d in dropped] == [visc.name]
+    acc, *_, dropped = _backward(*args, refit(1.01), 0.03, {visc.name}, 1.0)
+    assert acc == [] and [d[0] for d in dropped] == [visc.name]
 
 
 # the open-centre lift (one section with the 20 t excavator's boom curves, a supply gauge)
