@@ -227,7 +227,7 @@ def servo_valve_kernel(t, y, yp, res, w, P, I):
     cd, wgrad, x_max, wn, zeta, gain, rho, p_tr = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7]
     ov_pa, ov_pb, ov_at, ov_bt, a_leak = P[8], P[9], P[10], P[11], P[12]
     eps = 1e-3 * x_max
-    x_ref = min(max(gain * w[u], -x_max), x_max)
+    x_ref = min(max(gain * w[u] + P[13], -x_max), x_max)
     _spool_2nd(res, y, yp, s, x_ref, wn, zeta)
     x = y[s]
     e = 0.02 * eps
@@ -267,13 +267,17 @@ class ServoValve(Component):
     [m^3/s] at ``rated_pressure_drop`` [Pa] (whole valve, two edges, default
     7 MPa) at full stroke; ``overlap_PA``, ``overlap_PB``, ``overlap_AT``,
     ``overlap_BT`` [m] (positive: overlap/dead band, negative: underlap);
-    ``leakage_area`` [m^2] per edge (null leakage, 0); ``command``:
+    ``leakage_area`` [m^2] per edge (null leakage, 0); ``null_bias`` b [1]
+    (the spool's offset at zero command, a share of the stroke: a servo
+    valve's datasheet "null bias", typically within +-3 %; in a proportional
+    position loop it holds the position b x_max / (loop gain) off the
+    command; 0); ``command``:
     ``fraction`` (cmd in -1..1 of the stroke, default) or ``position``
     (cmd is the demanded spool position in m); ``discharge_coefficient``;
     ``transition_pressure`` [Pa] (laminar below it).
     Equations::
 
-        x_ref = clip(cmd * (x_max or 1), -x_max, x_max)
+        x_ref = clip(cmd * (x_max or 1) + b x_max, -x_max, x_max)
         x'' = wn^2 (x_ref - x) - 2 zeta wn x'          (wn = 2 pi natural_frequency)
         A_PA = w max(x - o_PA, 0),  A_BT = w max(x - o_BT, 0)
         A_PB = w max(-x - o_PB, 0), A_AT = w max(-x - o_AT, 0)   (+ leakage_area)
@@ -301,6 +305,7 @@ class ServoValve(Component):
               Param("overlap_AT", "m", 0.0, "overlap A-T"),
               Param("overlap_BT", "m", 0.0, "overlap B-T"),
               Param("leakage_area", "m^2", 0.0, "null leakage area per edge", "nonnegative"),
+              Param("null_bias", "1", 0.0, "spool offset at zero command, share of the stroke"),
               Param("command", "", "fraction", "fraction of stroke or position in m", kind="str",
                     choices=("fraction", "position")),
               CD, P_TR)
@@ -329,7 +334,8 @@ class ServoValve(Component):
         return [self["discharge_coefficient"], self.area_gradient(fluid), self["spool_stroke"],
                 2 * math.pi * self["natural_frequency"], self["damping"], gain, fluid.density,
                 self["transition_pressure"], self["overlap_PA"], self["overlap_PB"],
-                self["overlap_AT"], self["overlap_BT"], self["leakage_area"]]
+                self["overlap_AT"], self["overlap_BT"], self["leakage_area"],
+                self["null_bias"] * self["spool_stroke"]]
 
 
 # --------------------------------------------------------------------------- open centre 6/3

@@ -22,6 +22,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | line_pressure_loss | all hoses (one value) | ``loss_coefficient`` zeta [1] (turbulent) |
 | hose_viscoelasticity | every hose and the volumes of the cylinder and pump lines (one value) | ``viscoelastic_bulk_modulus`` [Pa] (at their declared time constant) |
 | valve_dead_band | each servo valve | the four ``overlap_*`` [m] (one value) |
+| valve_null_bias | each servo valve | ``null_bias`` [1] (spool offset at zero command, share of the stroke; either sign) |
 | valve_metering | each open-centre valve | ``metering_gain`` [1] (scale on the metering areas) |
 | valve_bypass | each open-centre valve | ``bypass_gain`` [1] (scale on the bypass area) |
 | valve_leakage | each open-centre valve | ``leakage`` [m^3/(s Pa)] (spool clearance, A/B to T) |
@@ -253,6 +254,11 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                     circuit, keys, 0.0, 0.5 * stroke, 0.05 * stroke)], [0.0], [0.05 * stroke],
                     "spool overlap: no flow for small commands; the actuator starts late "
                     "and stops early"))
+            out.append(Candidate("valve_null_bias", name, [_fp(
+                circuit, [f"{name}.null_bias"], -0.2, 0.2, c["null_bias"])],
+                [c["null_bias"]], [c["null_bias"] + 0.01],
+                "spool off centre at zero command: an actuator that creeps with the valve "
+                "shut, a position loop that holds off its set point"))
             f = c["natural_frequency"]
             out.append(Candidate("spool_lag", name, [_fp(
                 circuit, [f"{name}.natural_frequency"], 0.02 * f, f, 0.5 * f)], [f], [0.5 * f],

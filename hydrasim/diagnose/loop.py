@@ -47,9 +47,13 @@ One round:
    the excavator, where one effect acts on one of three cylinders seen by
    14 channels, a real effect gains 5-10 %) and its fitted value differs
    significantly from "off" (the 95 % interval excludes it); otherwise the
-   loop stops. A candidate that fails these tests is not offered again; one
-   that passes them but gains less than the winner is fitted again in the
-   next round, beside (not instead of) that round's best-ranked others (the
+   loop stops. A candidate that fails these tests is not offered again,
+   except once one whose holdout gain is large (at least
+   :data:`LARGE_GAIN`) while its interval still includes "off": a missing
+   effect can hide a real one (on the MTS rig the reading's offset from the
+   command, +33 % on the holdout, is not told from 0 until the valve's lag
+   is in); one that passes them but gains less than the winner is fitted
+   again in the next round, beside (not instead of) that round's best-ranked others (the
    winner changes the residual; a first-order evidence score can then miss
    what a fit finds). A close round (a runner-up gaining at least
    ``lookahead``, default 0.8, of the winner's holdout gain) is followed one
@@ -544,13 +548,14 @@ class _Path:
     lib: list
     rounds: list
     blind: set = field(default_factory=set)   # accepted on the fit logs' AIC (holdout blind)
+    retried: set = field(default_factory=set)  # kept once: large gain, interval includes off
 
     def branch(self) -> "_Path":
         """A copy to follow one choice without touching this one."""
         return _Path(list(self.params), self.values.copy(), self.ci.copy(), self.cost_fit,
                      self.cost_hold, list(self.accepted), set(self.rejected),
                      set(self.runners_up), set(self.gridded), copy.deepcopy(self.lib),
-                     list(self.rounds), set(self.blind))
+                     list(self.rounds), set(self.blind), set(self.retried))
 
     def accept(self, c: Candidate, entry: dict, holdout: bool) -> None:
         cal = entry["cal"]
@@ -570,6 +575,7 @@ def _close_second(tried: list[dict], best, share: float):
     (candidate, entry); None if there is none."""
     c_best, e_best = best
     close = [t for t in tried if t["name"] != c_best.name and t["kept"] and
+             not t.get("pending") and
              t.get("blind") == e_best.get("blind") and t["gain"] >= share * e_best["gain"]]
     if not close:
         return None
@@ -733,15 +739,22 @@ def _round(ctx: _Context, path: _Path):
         # one that failed (no gain, or not told from "off") is not offered again;
         # one that qualified but lost to a better one stays in the library: after
         # the winner is in, the residual is another (on dig_1m held out, the
-        # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %)
+        # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %); so, once,
+        # does one gaining much on the holdout that its interval cannot yet tell
+        # from "off" (an effect still missing can be what blurs it)
+        t_["pending"] = not t_["significant"] and t_["gain"] >= LARGE_GAIN and \
+            t_["name"] not in path.retried
         if (best is None or t_["name"] != best[0].name) and \
-                not (t_["significant"] and t_["gain"] >= min_gain):
+                not (t_["significant"] and t_["gain"] >= min_gain) and not t_["pending"]:
             rejected.add(t_["name"])
+        if t_["pending"]:
+            path.retried.add(t_["name"])
         t_["kept"] = t_["name"] not in rejected
     runners_up = {t_["name"] for t_ in tried if t_["kept"] and
                   (best is None or t_["name"] != best[0].name)}
     for t_ in tried:
         verdict = "the best of the round" if best and t_["name"] == best[0].name else \
+            "kept for the next round (its interval includes off)" if t_["pending"] else \
             "kept for the next round" if t_["kept"] else "rejected"
         how = "AIC gain on the fit logs (the holdout is blind to it)" if t_["blind"] else \
             "holdout gain" if holdout else "AIC gain"
@@ -768,6 +781,10 @@ def _aic_share(cost_without: float, cost_with: float, k: int, m: float) -> float
     """:func:`_aic_gain` from the two costs and the effective residual count m."""
     return 1.0 - cost_with / cost_without * math.exp(2 * k / m)
 
+
+#: a candidate gaining at least this share of the holdout cost is kept for one
+#: more round though its interval includes "off" (module docstring, step 4)
+LARGE_GAIN = 0.10
 
 #: a fitted candidate is "unseen" by the holdout logs when switching it off there
 #: could move their cost by less than this share of ``min_gain``

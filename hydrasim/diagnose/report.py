@@ -48,6 +48,8 @@ def text(d: Diagnosis) -> str:
                              zip(f["values"], f["ci95"], f["units"]))
             verdict = "ACCEPTED" if f["name"] == r.accepted else (
                 "not added this round (its branch ends higher, below)" if f["name"] in branched
+                else "not added this round; fitted again in the next (a large gain the "
+                "interval cannot yet tell from 'off')" if f.get("pending")
                 else "not added this round (another gains more)" if f.get("kept")
                 else "rejected")
             why = "" if f["significant"] else " (interval includes 'off')"

@@ -23,6 +23,7 @@ CASES = {   # effect: (truth, the candidate that must win, its true value)
     "pump_leakage": ({"pump.leakage": 8e-12}, "pump_leakage(pump)", 8e-12),
     "entrained_air": ({"fluid.air_fraction": 0.01}, "entrained_air(fluid)", 0.01),
     "valve_dead_band": (OVERLAP, "valve_dead_band(valve)", 1e-4),
+    "valve_null_bias": ({"valve.null_bias": 0.02}, "valve_null_bias(valve)", 0.02),
     "command_delay": ({"drive:cmd.delay": 0.05}, "command_delay(cmd)", 0.05),
     "sensor_lag": ({"channel:cyl.p_cap.lag": 0.03}, "sensor_lag(cyl.p_cap)", 0.03),
     "command_gain": ({"drive:cmd.gain": 0.8}, "command_gain(cmd)", 0.8),
