@@ -735,23 +735,7 @@ def _round(ctx: _Context, path: _Path):
         if t_["significant"] and t_["gain"] >= min_gain:
             best = (t_["cand"], t_)
             break
-    for t_ in tried:
-        # one that failed (no gain, or not told from "off") is not offered again;
-        # one that qualified but lost to a better one stays in the library: after
-        # the winner is in, the residual is another (on dig_1m held out, the
-        # boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %); so, once,
-        # does one gaining much on the holdout that its interval cannot yet tell
-        # from "off" (an effect still missing can be what blurs it)
-        t_["pending"] = not t_["significant"] and t_["gain"] >= LARGE_GAIN and \
-            t_["name"] not in path.retried
-        if (best is None or t_["name"] != best[0].name) and \
-                not (t_["significant"] and t_["gain"] >= min_gain) and not t_["pending"]:
-            rejected.add(t_["name"])
-        if t_["pending"]:
-            path.retried.add(t_["name"])
-        t_["kept"] = t_["name"] not in rejected
-    runners_up = {t_["name"] for t_ in tried if t_["kept"] and
-                  (best is None or t_["name"] != best[0].name)}
+    runners_up = _verdicts(tried, best, min_gain, rejected, path.retried)
     for t_ in tried:
         verdict = "the best of the round" if best and t_["name"] == best[0].name else \
             "kept for the next round (its interval includes off)" if t_["pending"] else \
@@ -766,6 +750,31 @@ def _round(ctx: _Context, path: _Path):
         time.perf_counter() - t_fits, len(jobs), stops)
     path.runners_up = runners_up
     return rounds_entry, best, tried
+
+
+def _verdicts(tried: list[dict], best, min_gain: float, rejected: set, retried: set) -> set:
+    """A round's verdicts on its fitted entries besides the winner ``best``
+    ((candidate, entry) or None): one that failed (gaining less than
+    ``min_gain``, or not told from "off") goes into ``rejected`` and is not
+    offered again; one that qualified but lost to a better one stays in the
+    library (after the winner is in the residual is another: on dig_1m held
+    out, the boom's friction, +39.8 % in round 1 behind the hoses' +43.0 %);
+    so, once (its name then in ``retried``), does one gaining at least
+    :data:`LARGE_GAIN` on the holdout that its interval cannot yet tell from
+    "off" (an effect still missing can be what blurs it). Marks each entry's
+    ``pending`` (kept once so) and ``kept``; returns the runners-up, the
+    kept entries other than the winner."""
+    won = best[0].name if best is not None else None
+    for t_ in tried:
+        t_["pending"] = not t_["significant"] and t_["gain"] >= LARGE_GAIN and \
+            t_["name"] not in retried
+        if t_["name"] != won and not (t_["significant"] and t_["gain"] >= min_gain) and \
+                not t_["pending"]:
+            rejected.add(t_["name"])
+        if t_["pending"]:
+            retried.add(t_["name"])
+        t_["kept"] = t_["name"] not in rejected
+    return {t_["name"] for t_ in tried if t_["kept"] and t_["name"] != won}
 
 
 def _aic_gain(cost_fit: float, cal, k: int) -> float:

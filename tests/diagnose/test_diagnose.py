@@ -333,6 +333,31 @@ def test_the_backward_step_judges_an_effect_the_holdout_is_blind_to_by_the_fit_l
     assert acc == [] and [d[0] for d in dropped] == [visc.name]
 
 
+def test_a_large_gain_not_yet_significant_is_fitted_again_once():
+    """The round's verdicts: the winner stays; a runner-up that qualified
+    stays; one gaining 33 % whose interval includes "off" is kept once (the
+    MTS rig's null bias before the valve's lag is in) and struck if it is
+    still not significant the next time; one not significant at +6 %, and
+    one that loses, are struck at once."""
+    from types import SimpleNamespace
+    from hydrasim.diagnose.loop import LARGE_GAIN, _verdicts
+
+    def entry(name, gain, significant):
+        return {"name": name, "gain": gain, "significant": significant}
+    best = (SimpleNamespace(name="spool_lag"), None)
+    rejected, retried = set(), set()
+    tried = [entry("spool_lag", 0.105, True), entry("force_scale", 0.08, True),
+             entry("null_bias", 0.332, False), entry("cushion", 0.062, False),
+             entry("friction", -0.1, True)]
+    assert 0.062 < LARGE_GAIN <= 0.332
+    runners = _verdicts(tried, best, 0.03, rejected, retried)
+    assert runners == {"force_scale", "null_bias"} and rejected == {"cushion", "friction"}
+    assert [t["pending"] for t in tried] == [False, False, True, False, False]
+    again = [entry("null_bias", 0.35, False)]
+    assert _verdicts(again, None, 0.03, rejected, retried) == set()
+    assert "null_bias" in rejected and not again[0]["pending"]
+
+
 # the open-centre lift (one section with the 20 t excavator's boom curves, a supply gauge)
 OC = ROOT / "tests" / "diagnose" / "oc_lift.yaml"
 OC_CASES = {   # effect: (truth, winner, true value, ranked first by the evidence)
