@@ -317,10 +317,15 @@ class ServoValve(Component):
 
     def validate(self):
         a, q = self["area_gradient"], self["rated_flow"]
+        out = []
         if math.isnan(a) == math.isnan(q):
-            return [("area_gradient", "give either 'area_gradient' or 'rated_flow' "
-                     "(with 'rated_pressure_drop'), not both or neither")]
-        return []
+            out.append(("area_gradient", "give either 'area_gradient' or 'rated_flow' "
+                        "(with 'rated_pressure_drop'), not both or neither"))
+        if not abs(self["null_bias"]) < 1.0:
+            out.append(("null_bias", f"null_bias is a share of the spool stroke: |b| < 1 "
+                        f"(a servo valve's datasheet gives it within +-0.03), got "
+                        f"{self['null_bias']:g}"))
+        return out
 
     def area_gradient(self, fluid) -> float:
         if not math.isnan(self["area_gradient"]):

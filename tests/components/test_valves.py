@@ -153,19 +153,18 @@ def test_servo_spool_matches_second_order_step_response():
     np.testing.assert_allclose(r["valve.spool"], ref, atol=1e-5 * xmax)
 
 
-def test_servo_valve_metering_flow_with_overlap():
-    """Spool held at 0.6 mm with 0.1 mm overlap: Q = Cd w (x - o) sqrt(2 dp / rho)."""
-    w, o, x = 10e-3, 0.1e-3, 0.6e-3
-    r = run(f"""
-        simulation: {{t_end: 0.2 s, output_step: 1 ms}}
+def servo_on_orifice(valve: str, cmd: float, load_area: str, t_end: str = "0.2 s"):
+    """A servo valve (spool stroke 1 mm, 200 Hz, Cd 0.6; ``valve``: its other
+    parameters) between a 10 MPa supply and a load orifice across A and B."""
+    return run(f"""
+        simulation: {{t_end: {t_end}, output_step: 1 ms}}
         components:
           ps: {{type: pressure_source, pressure: 10.1 MPa}}
           tank: {{type: tank, pressure: 0.1 MPa}}
           valve: {{type: servo_valve, spool_stroke: 1 mm, natural_frequency: 200 Hz, damping: 1,
-                  area_gradient: {w}, overlap_PA: {o}, overlap_BT: {o}, overlap_PB: {o},
-                  overlap_AT: {o}, discharge_coefficient: 0.6}}
-          load: {{type: orifice, area: 2 mm^2, discharge_coefficient: 0.6}}
-          cmd: {{type: constant, value: 0.6}}
+                  discharge_coefficient: 0.6, {valve}}}
+          load: {{type: orifice, area: {load_area}, discharge_coefficient: 0.6}}
+          cmd: {{type: constant, value: {cmd}}}
           va: {{type: volume, volume: 0.1 L}}
           vb: {{type: volume, volume: 0.1 L}}
         connections:
@@ -175,10 +174,36 @@ def test_servo_valve_metering_flow_with_overlap():
           - [valve.B, vb.port, load.B]
           - [cmd.out, valve.cmd]
     """)
+
+
+def series_flow(*cd_areas):
+    """The flow of equal-law orifices in series across 10 MPa."""
+    return math.sqrt(10e6 / sum(RHO / 2 / k ** 2 for k in cd_areas))
+
+
+def test_servo_valve_null_bias_holds_the_spool_off_centre():
+    """Zero command with a 3 % null bias: the spool settles at 0.03 x_max and
+    passes P-A the flow of that opening into the load orifice; -3 % opens
+    P-B alike (the same flow, the other way). The small opening fills the
+    0.1 L chambers with a time constant of about 33 ms: 0.6 s to settle."""
+    out = {}
+    for b in (0.03, -0.03):
+        out[b] = servo_on_orifice(f"area_gradient: 10 mm, null_bias: {b}", 0, "0.2 mm^2", "0.6 s")
+        assert out[b]["valve.spool"][-1] == pytest.approx(b * 1e-3, rel=1e-6)
+    a = 10e-3 * 0.03e-3
+    q = series_flow(0.6 * a, 0.6 * 0.2e-6, 0.6 * a)
+    assert out[0.03]["valve.q_A"][-1] == pytest.approx(q, rel=1e-4)
+    assert out[-0.03]["valve.q_A"][-1] == pytest.approx(-q, rel=1e-4)
+
+
+def test_servo_valve_metering_flow_with_overlap():
+    """Spool held at 0.6 mm with 0.1 mm overlap: Q = Cd w (x - o) sqrt(2 dp / rho)."""
+    w, o, x = 10e-3, 0.1e-3, 0.6e-3
+    r = servo_on_orifice(f"area_gradient: {w}, overlap_PA: {o}, overlap_BT: {o}, "
+                         f"overlap_PB: {o}, overlap_AT: {o}", 0.6, "2 mm^2")
     a = w * (x - o)
     # three equal-law orifices in series P-A, load, B-T: solve for the flow
-    k = [0.6 * a, 0.6 * 2e-6, 0.6 * a]
-    q = math.sqrt(10e6 / sum(RHO / 2 / kk ** 2 for kk in k))
+    q = series_flow(0.6 * a, 0.6 * 2e-6, 0.6 * a)
     assert r["valve.q_A"][-1] == pytest.approx(q, rel=1e-4)
     assert r["valve.q_P"][-1] == pytest.approx(q, rel=1e-4)
     assert r["valve.q_T"][-1] == pytest.approx(q, rel=1e-4)
