@@ -54,6 +54,7 @@ from hydrasim.calibration.fit import FitParam
 from hydrasim.calibration.replay import ParamRef
 from hydrasim.circuit import Circuit
 from hydrasim.compare import channel_map
+from hydrasim.soil.estimate import OFFSET_LIMITS
 
 ATMOSPHERE = 101325.0    # [Pa abs]: the lowest back pressure a refit may reach
 
@@ -167,11 +168,15 @@ def _soil(circuit, name, c) -> list[Candidate]:
         circuit, [f"{name}.surcharge"], 0.0, max(1.5, 2 * q), q)], [q], [0.5 * q if q > 0 else 0.5],
         "share of the swept soil resting on the wedge as a surcharge (the declared value "
         "refitted; the soil inside the bucket does not load the soil ahead of it)"))
+    # the bounds the soil fit's offset profile walks to (a declared 85-90 deg sandy
+    # loam is inside them); the probe 10 deg towards the middle of them
     r = c["rake_offset"]
+    lo, hi = (math.radians(v) for v in OFFSET_LIMITS)
     out.append(Candidate("soil_rake_offset", name, [_fp(
-        circuit, [f"{name}.rake_offset"], math.radians(-15), math.radians(40), r)], [r],
-        [r + math.radians(10)], "rake offset: the blade the soil sees is steeper (or flatter) "
-        "than the tooth's inclination; the force's dependence on the bucket's attitude"))
+        circuit, [f"{name}.rake_offset"], min(lo, r), max(hi, r), r)], [r],
+        [r + math.radians(10) if r + math.radians(10) <= hi else r - math.radians(10)],
+        "rake offset: the blade the soil sees is steeper (or flatter) than the tooth's "
+        "inclination; the force's dependence on the bucket's attitude"))
     k = c["fill_relief"]
     out.append(Candidate("soil_fill_relief", name, [_fp(
         circuit, [f"{name}.fill_relief"], 0.0, 0.95, k)], [k], [k + 0.3 if k < 0.6 else 0.5 * k],
