@@ -322,6 +322,11 @@ def walk_offsets(grid, best, run, limits=OFFSET_LIMITS) -> None:
             return
 
 
+def refined(best: float, refine: float, limits=OFFSET_LIMITS) -> list[float]:
+    """The offsets [deg] +-``refine`` around ``best`` that lie within ``limits``."""
+    return [o for o in (best - refine, best + refine) if limits[0] <= o <= limits[1]]
+
+
 def _deep_at_offset(args):
     """One point of the rake-offset profile (a process-pool job)."""
     geom, mask, deg, kw = args
@@ -362,8 +367,7 @@ def fit_fee_rake(geom, grid=RAKE_GRID, refine: float = 2.5, workers: int | None 
         def best():
             return math.degrees(min(fits.values(), key=lambda f: f.rms).rake_offset)
         walk_offsets(grid, best, run)
-        b = best()
-        run([o for o in (b - refine, b + refine) if OFFSET_LIMITS[0] <= o <= OFFSET_LIMITS[1]])
+        run(refined(best(), refine))
     finally:
         if pool:
             pool.shutdown()

@@ -400,8 +400,7 @@ def _fit_fee_soils(geoms: dict, masks: dict | None = None, gamma: float = 1700.0
         E.walk_offsets(grid, lambda: min(results, key=lambda key: results[key][-1])[0],
                        lambda offsets: run([(o, n) for o in offsets for n in exponents], pool))
         (o_best, n_best) = min(results, key=lambda key: results[key][-1])
-        lo, hi = E.OFFSET_LIMITS
-        run([(o, n_best) for o in (o_best - refine, o_best + refine) if lo <= o <= hi], pool)
+        run([(o, n_best) for o in E.refined(o_best, refine)], pool)
     finally:
         if pool:
             pool.shutdown()
