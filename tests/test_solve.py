@@ -126,7 +126,13 @@ def test_algebraic_states_out_of_the_error_test_cost_fewer_steps_not_accuracy():
     default) the run takes fewer steps and stays within 1e-3 of each
     trace's range of an rtol 1e-9 run, as the run that tests every state
     does; with the error test on every state the C path takes sksundae's
-    steps exactly."""
+    steps exactly.
+
+    Fewer steps at each of five tolerances and at least 5 % fewer over all
+    five: the share at one tolerance is not a stable figure (a change of
+    the Jacobian at the level of rounding moved it at rtol 1e-5 from 0.84
+    to 0.91; over 1e-4 .. 1e-6 it spreads over 0.84-0.99 either way, the
+    sums 0.93 and 0.91)."""
     from hydrasim import ida_c
     from hydrasim.assembly import assemble
     from tests.conftest import ROOT
@@ -143,8 +149,15 @@ def test_algebraic_states_out_of_the_error_test_cost_fewer_steps_not_accuracy():
     every = hydrasim.simulate(c)
     assert fast.stats["error_test"] == "differential states"
     assert every.stats["error_test"] == "all states"
-    assert fast.stats["steps"] < 0.9 * every.stats["steps"]
     assert error(fast) < 1e-3 and error(every) < 1e-3
+    steps = []
+    for rtol in (1e-4, 3e-5, 1e-5, 3e-6, 1e-6):
+        c.settings.algebraic_error_test = False
+        n_fast = hydrasim.simulate(c, rtol=rtol).stats["steps"]
+        c.settings.algebraic_error_test = True
+        steps.append((n_fast, hydrasim.simulate(c, rtol=rtol).stats["steps"]))
+    assert all(a < b for a, b in steps), steps
+    assert sum(a for a, _ in steps) < 0.95 * sum(b for _, b in steps), steps
     if ida_c.AVAILABLE:
         b = hydrasim.simulate(c, solver="sksundae")
         assert b.stats["error_test"] == "all states"

@@ -51,19 +51,28 @@ def kernel_id(kernel) -> int:
 
 
 @njit(cache=True)
-def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec):
-    """Every component's kernel in evaluation order. With ``rptr`` not empty,
-    ``rec[m]`` also receives what component row ``k`` added to the shared
-    slot ``rslot[m]`` (m in ``rptr[k]:rptr[k+1]``): the per-component parts
-    of node flows, volumes and forces (for the Jacobian)."""
+def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, rows, rec0):
+    """The components' kernels in evaluation order: every row, or with
+    ``rows`` not empty those rows only. With ``rptr`` not empty, ``rec[m]``
+    also receives what component row ``k`` added to the shared slot
+    ``rslot[m]`` (m in ``rptr[k]:rptr[k+1]``): the per-component parts of
+    node flows, volumes and forces (for the Jacobian). With ``rec0`` not
+    empty, ``w`` holds a whole evaluation whose parts ``rec0`` recorded: each
+    row evaluated takes its old part out of the shared slots before its
+    kernel adds the new one (the other rows' parts and outputs stay)."""
     record = rptr.shape[0] > 0
-    for k in range(kid.shape[0]):
+    undo = rec0.shape[0] > 0
+    some = rows.shape[0] > 0
+    for q in range(rows.shape[0] if some else kid.shape[0]):
+        k = rows[q] if some else q
+        if record:
+            for m in range(rptr[k], rptr[k + 1]):
+                if undo:
+                    w[rslot[m]] -= rec0[m]
+                rec[m] = w[rslot[m]]
         p = P[poff[k]:poff[k + 1]]
         i = I[ioff[k]:ioff[k + 1]]
         c = kid[k]
-        if record:
-            for m in range(rptr[k], rptr[k + 1]):
-                rec[m] = w[rslot[m]]
         if c == 0:
             tank_kernel(t, y, yp, res, w, p, i)
         elif c == 1:
@@ -150,8 +159,8 @@ def residual(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I):
     y index): signals that are a state; ``acc`` rows (w flow slot, y index or
     -1, w output slot): boundary flows reported and integrated at the end."""
     _node_values(y, w, fl, hyd, mech, sout)
-    none = kid[:0]                      # no recording
-    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, none, none, res)
+    none = kid[:0]                      # no recording, every row
+    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, none, none, res, none, res[:0])
     _node_rows(y, yp, res, w, fl, hyd, mech, acc)
 
 
@@ -161,7 +170,18 @@ def residual_recording(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, io
     """:func:`residual`, recording the components' parts of shared slots
     (see :func:`eval_components`)."""
     _node_values(y, w, fl, hyd, mech, sout)
-    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec)
+    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, kid[:0], rec[:0])
+    _node_rows(y, yp, res, w, fl, hyd, mech, acc)
+
+
+@njit(cache=True)
+def residual_some(t, y, yp, res, w, fl, hyd, mech, acc, kid, poff, ioff, P, I, rows, rptr,
+                  rslot, rec0, rec):
+    """:func:`residual` with only the component rows ``rows`` evaluated
+    again (see :func:`eval_components`; ``w`` holds a whole evaluation, its node
+    values already those of ``y``): the node rows and these components' own
+    rows of ``res`` are F(t, y, y'), the others are left as they were."""
+    eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, rows, rec0)
     _node_rows(y, yp, res, w, fl, hyd, mech, acc)
 
 

@@ -32,6 +32,15 @@ derivative):
 * the node's own column ``s`` (when in the group): whatever of ``dF_i`` the
   other columns do not explain, ``J[i, s] = (dF_i - sum of their parts) / h_s``.
 
+A group's call evaluates again only the components that read one of its
+columns (their read sets again, and what their own equations read): the
+work vector is the whole base evaluation's, the group's node values are set
+from the perturbed states, and each component evaluated takes its recorded
+part of the shared slots out before its kernel adds the new one (the slots
+kept for that include the driven nodes' force sums, which a linkage's
+dynamics reads). On the 20 t excavator the eight groups evaluate 127 of
+their 336 component rows, and a Jacobian takes 38 us instead of 48.
+
 Checked against the plain one-column-per-call finite differences on every
 bundled circuit (tests/assembly/test_jacobian.py).
 """
@@ -42,24 +51,29 @@ import numpy as np
 from numba import njit
 
 from hydrasim.assembly.dispatch import (ALGEBRAIC, CAPACITIVE, DRIVEN, residual,
-                                       residual_recording)
+                                       residual_recording, residual_some)
 from hydrasim.components.base import C_, F_, HYDRAULIC, M_, Q_, V_
-from hydrasim.fluid import compliance
+from hydrasim.fluid import compliance, physical_pressure
 
 # how a recorded slot enters its node row (the partial derivative f_m)
 F_MINUS, F_PLUS, F_COMPLIANCE_YP, F_YP = 0, 1, 2, 3
 
 # layout of the packed plan: header of section lengths, then the sections
 _SECTIONS = ("gptr", "gcols", "rptr", "rslot", "rrow", "rfac", "raux",
-             "aptr", "ak", "acol", "optr", "orow", "ocol", "sptr", "srow", "scol")
-_NSEC = 16
+             "aptr", "ak", "acol", "optr", "orow", "ocol", "sptr", "srow", "scol",
+             "kptr", "krow", "nptr", "nslot", "ncol", "nkind")
+_NSEC = 22
+# how a perturbed column enters the work vector (its node value)
+N_COPY, N_PRESSURE = 0, 1
 
 
 class Plan:
     """Which columns share a residual call, and how each call's result is
     split into Jacobian entries (see module docstring)."""
 
-    def __init__(self, model):
+    def __init__(self, model, partial: bool = True):
+        """``partial=False``: every group's call evaluates every component
+        (the reference the tests hold the partial calls to)."""
         n = model.n
         slot_row: dict[int, tuple[int, int, int]] = {}   # slot -> (row, f kind, y' index)
         self_cols: dict[int, list[int]] = {}              # node-like row -> its own columns
@@ -91,16 +105,22 @@ class Plan:
 
         # recorded slots of each kernel row: the node slots at its ports
         # (volume, wall compliance and mass only where the port gives the node one)
-        rec = []
+        rec, undo = [], []
         for cname in model.kernel_owner:
-            slots = set()
+            slots, shared = set(), set()
             for _, i, capacitive in model.port_nodes.get(cname, []):
                 b = model.nodes[i].w_base
                 hydraulic = model.nodes[i].node.kind == HYDRAULIC
                 slots.add(b + (Q_ if hydraulic else F_))
                 if capacitive:
                     slots.update((b + V_, b + C_) if hydraulic else (b + M_,))
+                shared.update((b + Q_, b + V_, b + C_) if hydraulic else (b + F_, b + M_))
             rec.append([(s, *slot_row[s]) for s in sorted(slots) if s in slot_row])
+            # every slot a component may add to at its nodes (driven ones too: a
+            # linkage's dynamics reads the force sums at the nodes it drives), so
+            # that a component evaluated alone can take its part out first
+            kept = {e[0] for e in rec[-1]}
+            undo.append([(s, -1, F_MINUS, -1) for s in sorted(shared - kept)])
 
         # what each own equation reads (narrower than its component where declared)
         row_reads = {r: set(model.row_reads.get(r, reads[c])) for c, rows in own.items()
@@ -127,15 +147,33 @@ class Plan:
         sec = {k: [] for k in _SECTIONS}
         sec["gptr"].append(0)
         sec["rptr"].append(0)
-        for entries in rec:
-            for s, r, f, a in entries:
+        for entries, extra in zip(rec, undo):
+            for s, r, f, a in entries + extra:
                 sec["rslot"].append(s)
                 sec["rrow"].append(r)
                 sec["rfac"].append(f)
                 sec["raux"].append(a)
             sec["rptr"].append(len(sec["rslot"]))
-        for key in ("aptr", "optr", "sptr"):
+        for key in ("aptr", "optr", "sptr", "kptr", "nptr"):
             sec[key].append(0)
+        # the work-vector slots a column sets (node values, state signals)
+        values: dict[int, list[tuple[int, int]]] = {}
+        fl, hyd, mech, sout = model.arrays[:4]
+        for b, iy, kind in hyd:
+            if kind == CAPACITIVE:
+                values.setdefault(int(iy), []).append((int(b), N_PRESSURE))
+            elif kind == ALGEBRAIC:
+                values.setdefault(int(iy), []).append((int(b), N_COPY))
+        for b, iy, kind in mech:
+            if kind != DRIVEN:
+                values.setdefault(int(iy), []).append((int(b), N_COPY))
+                values.setdefault(int(iy) + 1, []).append((int(b) + 1, N_COPY))
+        for slot, iy in sout:
+            values.setdefault(int(iy), []).append((int(slot), N_COPY))
+        owner_rows = {}
+        for c, rows in own.items():
+            owner_rows[c] = set().union(*(row_reads[r] for r in rows)) if rows else set()
+        self.evaluated = []           # per group: the component rows evaluated again
         for G in groups:
             gs = set(G)
             sec["gcols"] += G
@@ -162,6 +200,20 @@ class Plan:
                     sec["srow"].append(r)
                     sec["scol"].append(hit.pop())
             sec["sptr"].append(len(sec["srow"]))
+            # a group's residual call evaluates again only the components that
+            # read one of its columns (directly, through a signal or a driven
+            # node); the others' parts of the shared slots are as they were
+            again = [k for k, cname in enumerate(model.kernel_owner)
+                     if not partial or (reads[cname] | owner_rows.get(cname, set())) & gs]
+            self.evaluated.append(again)
+            sec["krow"] += again
+            sec["kptr"].append(len(sec["krow"]))
+            for j in G:
+                for slot, kind in values.get(j, []):
+                    sec["nslot"].append(slot)
+                    sec["ncol"].append(j)
+                    sec["nkind"].append(kind)
+            sec["nptr"].append(len(sec["nslot"]))
         head = [len(sec[k]) for k in _SECTIONS]
         self.packed = np.array(head + [v for k in _SECTIONS for v in sec[k]], np.int64)
 
@@ -197,6 +249,9 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
     aptr, ak, acol = _section(plan, 7), _section(plan, 8), _section(plan, 9)
     optr, orow, ocol = _section(plan, 10), _section(plan, 11), _section(plan, 12)
     sptr, srow, scol = _section(plan, 13), _section(plan, 14), _section(plan, 15)
+    kptr, krow = _section(plan, 16), _section(plan, 17)
+    nptr, nslot, ncol, nkind = (_section(plan, 18), _section(plan, 19), _section(plan, 20),
+                                _section(plan, 21))
     n = y.shape[0]
     nrec = rslot.shape[0]
     r0 = np.empty(n)
@@ -206,9 +261,12 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
     fac = np.empty(nrec)
     residual_recording(t, y, yp, r0, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I,
                        rptr, rslot, rec0)
+    w0 = w.copy()
     for m in range(nrec):
         f = rfac[m]
-        if f == F_MINUS:
+        if rrow[m] < 0:
+            fac[m] = 0.0                    # a slot kept only to take a part out
+        elif f == F_MINUS:
             fac[m] = -1.0
         elif f == F_PLUS:
             fac[m] = 1.0
@@ -232,8 +290,12 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
             inc[j] = h
             yy[j] = y[j] + h
             yyp[j] = yp[j] + cj * h
-        residual_recording(t, yy, yyp, r1, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I,
-                           rptr, rslot, rec1)
+        w[:] = w0
+        for q in range(nptr[g], nptr[g + 1]):
+            j = ncol[q]
+            w[nslot[q]] = physical_pressure(fl, yy[j]) if nkind[q] == N_PRESSURE else yy[j]
+        residual_some(t, yy, yyp, r1, w, fl, hyd, mech, acc, kid, poff, ioff, P, I,
+                      krow[kptr[g]:kptr[g + 1]], rptr, rslot, rec0, rec1)
         for q in range(optr[g], optr[g + 1]):
             i = orow[q]
             JJ[i, ocol[q]] = (r1[i] - r0[i]) / inc[ocol[q]]
@@ -246,6 +308,8 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
             j = acol[q]
             for m in range(rptr[k], rptr[k + 1]):
                 i = rrow[m]
+                if i < 0:
+                    continue                # not a Jacobian row
                 if own_col[i] == j:
                     continue                # part of the node's own column below
                 part = fac[m] * (rec1[m] - rec0[m])

@@ -28,6 +28,7 @@ def _both(model, plan, t, y, yp, cj):
 def test_grouped_jacobian_equals_plain_finite_differences(path):
     model = assemble(hydrasim.load_circuit(path))
     plan = Plan(model)
+    whole = Plan(model, partial=False)
     t_end = min(model.circuit.settings.t_end, 2.0)
     r = hydrasim.simulate(model, t_end=t_end)
     for k in np.linspace(0, len(r.t) - 1, 5).astype(int):
@@ -41,6 +42,13 @@ def test_grouped_jacobian_equals_plain_finite_differences(path):
             assert err.max() < 1e-5, (f"t={r.t[k]:g} cj={cj:g}: J[{model.state_names[i]}, "
                                       f"{model.state_names[j]}] grouped {Jg[i, j]:.6g} "
                                       f"plain {Jp[i, j]:.6g}")
+            # a group's call evaluating only the components that read its columns
+            # gives what evaluating every component gives
+            Jw = np.zeros_like(Jg)
+            fd_jacobian(float(r.t[k]), r._y[k].copy(), r._yp[k].copy(), cj, Jw,
+                        np.zeros(model.nw), model.atol_scale, whole.packed, *model.arrays)
+            assert np.max(np.abs(Jg - Jw) / size) < 1e-12
+    assert sum(map(len, plan.evaluated)) <= sum(map(len, whole.evaluated))
 
 
 def test_excavator_needs_few_residual_calls():
@@ -56,3 +64,5 @@ def test_excavator_needs_few_residual_calls():
     assert sorted(read) == sorted(["att.q_boom", "att.q_arm", "att.q_bucket", "att.w_boom",
                                    "att.w_arm", "att.w_bucket", "boom_cyl_A.p", "boom_cyl_B.p"])
     assert plan.n_groups == len(read) == 8
+    # and a group's call evaluates 7-27 of the 42 component rows, 127 of 336 in all
+    assert sum(map(len, plan.evaluated)) == 127 and len(model.kernel_owner) == 42
