@@ -20,7 +20,7 @@ def configure_cache() -> str:
     h = hashlib.sha1()
     kernel_sources = [pkg / "numerics.py", pkg / "fluid.py", pkg / "assembly" / "dispatch.py",
                       pkg / "assembly" / "jacobian.py",
-                      pkg / "ida_c.py", *sorted((pkg / "mechanics").glob("*.py")),
+                      pkg / "ida_c.py", pkg / "pointers.py", *sorted((pkg / "mechanics").glob("*.py")),
                       *sorted((pkg / "components").glob("*.py"))]
     for f in kernel_sources:
         h.update(f.relative_to(pkg).as_posix().encode())

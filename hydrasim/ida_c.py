@@ -28,6 +28,8 @@ from numba.extending import intrinsic
 
 from hydrasim.assembly import dispatch
 from hydrasim.assembly.jacobian import fd_jacobian
+from hydrasim.pointers import f64_ptr as _f64_ptr
+from hydrasim.pointers import i64_ptr as _i64_ptr
 
 IDA_ONE_STEP = 2
 IDA_YA_YDP_INIT = 1
@@ -39,22 +41,6 @@ HEADER = 9
 
 
 # --------------------------------------------------------------- pointer helpers
-def _pointer_intrinsic(dtype):
-    """An intrinsic turning an int64 address into a ``dtype*`` (for carray)."""
-    ptr = types.CPointer(dtype)
-
-    @intrinsic
-    def as_ptr(typingctx, addr):
-        def codegen(context, builder, signature, args):
-            return builder.inttoptr(args[0], context.get_value_type(ptr))
-        return ptr(types.int64), codegen
-    return as_ptr
-
-
-_f64_ptr = _pointer_intrinsic(types.float64)
-_i64_ptr = _pointer_intrinsic(types.int64)
-
-
 @intrinsic
 def _addr(typingctx, ptr):
     """void* -> int64 address."""

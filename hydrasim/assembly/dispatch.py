@@ -7,7 +7,7 @@ compilation is needed and the machine code is cached on disk.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
 from hydrasim.components.autodig import autodig_kernel
 from hydrasim.components.boundaries import (flow_source_kernel, plug_kernel,
@@ -26,6 +26,7 @@ from hydrasim.components.sources import (chirp_kernel, constant_kernel, pulse_ke
 from hydrasim.components.valves import (check_valve_kernel, open_centre_kernel, orifice_kernel,
                                         relief_valve_kernel, servo_valve_kernel)
 from hydrasim.fluid import compliance, physical_pressure
+from hydrasim.pointers import f64_ptr, i64_ptr
 
 #: kernel id = position in this tuple
 KERNELS = (
@@ -63,6 +64,8 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, r
     record = rptr.shape[0] > 0
     undo = rec0.shape[0] > 0
     some = rows.shape[0] > 0
+    p0 = np.int64(P.ctypes.data)
+    i0 = np.int64(I.ctypes.data)
     for q in range(rows.shape[0] if some else kid.shape[0]):
         k = rows[q] if some else q
         if record:
@@ -70,8 +73,10 @@ def eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, r
                 if undo:
                     w[rslot[m]] -= rec0[m]
                 rec[m] = w[rslot[m]]
-        p = P[poff[k]:poff[k + 1]]
-        i = I[ioff[k]:ioff[k + 1]]
+        # the component's rows as views without a reference count (not slices:
+        # hydrasim/pointers.py)
+        p = carray(f64_ptr(p0 + 8 * poff[k]), (poff[k + 1] - poff[k],))
+        i = carray(i64_ptr(i0 + 8 * ioff[k]), (ioff[k + 1] - ioff[k],))
         c = kid[k]
         if c == 0:
             tank_kernel(t, y, yp, res, w, p, i)
