@@ -7,7 +7,7 @@ from hydrasim.components.base import (HYDRAULIC, SIGNAL_IN, Component, Output, P
                                       State, register)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tank_kernel(t, y, yp, res, w, P, I):
     # the oil volume state integrates the node's net inflow: the assembler
     # does that after all flows are in (Tank.node_flow)
@@ -46,7 +46,7 @@ class Tank(Component):
         return [self["volume"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pressure_source_kernel(t, y, yp, res, w, P, I):
     u = I[1]
     w[I[0]] = P[0] if u < 0 else w[u]
@@ -74,7 +74,7 @@ class PressureSource(Component):
         return [self["pressure"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def flow_source_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     u = I[1]
@@ -104,7 +104,7 @@ class FlowSource(Component):
 
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plug_kernel(t, y, yp, res, w, P, I):
     pass
 

@@ -100,7 +100,7 @@ class PID(Component):
                 kt if limited else 0.0, eps]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gain_kernel(t, y, yp, res, w, P, I):
     w[I[1]] = P[0] * w[I[0]] + P[1]
 
@@ -121,7 +121,7 @@ class Gain(Component):
         return [self["k"], self["offset"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sum_kernel(t, y, yp, res, w, P, I):
     v = P[0] * w[I[0]]
     if I[1] >= 0:
@@ -157,7 +157,7 @@ class Sum(Component):
         return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrator_kernel(t, y, yp, res, w, P, I):
     s = I[2]
     res[s] = yp[s] - P[0] * w[I[0]]     # out = value is filled by the assembler

@@ -58,7 +58,7 @@ def lugre(v, z, b, f_c, f_s, v_s, sigma0, sigma1):
     return zdot, sigma0 * z + sigma1 * zdot + b * v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cylinder_kernel(t, y, yp, res, w, P, I):
     na = I[0]
     nb = I[1]

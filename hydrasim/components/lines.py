@@ -8,7 +8,7 @@ from numba import njit
 from hydrasim.components.base import HYDRAULIC, Component, Output, Param, Port, State, register
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def creeping_wall(y, yp, res, w, n, s, c_ve, tau):
     """The viscoelastic wall on node ``n`` (work index), its state ``s``: its
     slow expansion follows the pressure with a lag, taking oil from the node."""
@@ -35,7 +35,7 @@ def wall_states(comp, ports) -> tuple:
                  for port, suffix in ports)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def volume_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     w[n + 2] += P[0]
@@ -93,7 +93,7 @@ class Volume(Component):
                 self["viscoelastic_time_constant"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hose_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]

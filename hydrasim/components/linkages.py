@@ -16,7 +16,7 @@ from hydrasim.mechanics.kinematics import NG
 JOINTS = ("boom", "arm", "bucket")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linkage_pose_kernel(t, y, yp, res, w, P, I):
     """Cylinder positions and speeds from the joint state (runs first: the
     linkage drives its cylinder nodes)."""
@@ -43,7 +43,7 @@ def linkage_pose_kernel(t, y, yp, res, w, P, I):
     w[I[12]] = qd[0] + qd[1] + qd[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linkage_dynamics_kernel(t, y, yp, res, w, P, I):
     """M(q) qdd + h(q, qd) = g(q) + J^T F - c qd (runs last: reads the forces
     the cylinders put on their nodes)."""

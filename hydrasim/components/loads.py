@@ -20,7 +20,7 @@ from hydrasim.components.base import (ROTATIONAL, SIGNAL_IN, TRANSLATIONAL, Comp
 from hydrasim.numerics import end_stop_force
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mass_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     o = I[2]
@@ -83,7 +83,7 @@ class Mass(Component):
                 self["stop_stiffness"] if stops else 0.0, self["stop_damping"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def spring_damper_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
@@ -141,7 +141,7 @@ class Damper(_SpringDamper):
     free_to_ground = ("b",)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def force_source_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     u = I[1]
@@ -194,7 +194,7 @@ class Inertia(Component):
         return [self["inertia"], 0.0, self["viscous_friction"], -1e30, 1e30, 0.0, 0.0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotational_friction_kernel(t, y, yp, res, w, P, I):
     n = I[0]
     o = I[2]

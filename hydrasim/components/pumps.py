@@ -7,7 +7,7 @@ from hydrasim.components.base import (HYDRAULIC, ROTATIONAL, SIGNAL_IN, Componen
                                       Param, Port, register)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fixed_pump_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
@@ -57,7 +57,7 @@ class FixedPump(Component):
         return [self["displacement"], self["speed"], self["leakage"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fixed_motor_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]

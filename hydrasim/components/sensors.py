@@ -7,7 +7,7 @@ from hydrasim.components.base import (HYDRAULIC, ROTATIONAL, SIGNAL_OUT, TRANSLA
                                       Component, Param, Port, register)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sensor_kernel(t, y, yp, res, w, P, I):
     w[I[1]] = P[0] * w[I[0] + int(P[2])] + P[1]
 

@@ -16,7 +16,7 @@ from hydrasim.numerics import table, table_uniform
 OUT = (Port("out", SIGNAL_OUT, "signal"),)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def constant_kernel(t, y, yp, res, w, P, I):
     w[I[0]] = P[0]
 
@@ -33,7 +33,7 @@ class Constant(Component):
         return [self["value"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_kernel(t, y, yp, res, w, P, I):
     w[I[0]] = P[0] if t < P[2] else P[1]
 
@@ -69,7 +69,7 @@ class _Window(Component):
         return [self["t_start"], self["t_end"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ramp_kernel(t, y, yp, res, w, P, I):
     t0, t1 = P[2], P[3]
     if t <= t0:
@@ -97,7 +97,7 @@ class Ramp(_Window):
         return [self["initial"], self["final"], self["t_start"], self["t_end"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sine_kernel(t, y, yp, res, w, P, I):
     amp, f, ph, off, t0 = P[0], P[1], P[2], P[3], P[4]
     v = off
@@ -127,7 +127,7 @@ class Sine(Component):
                 self["t_start"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chirp_kernel(t, y, yp, res, w, P, I):
     amp, f0, f1, dur, off, t0 = P[0], P[1], P[2], P[3], P[4], P[5]
     v = off
@@ -165,7 +165,7 @@ class Chirp(Component):
                 self["offset"], self["t_start"]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def table_kernel(t, y, yp, res, w, P, I):
     n = int(P[0])
     if P[1] > 0.0:                   # uniform time grid: P = [n, 1/dt, t0, values]
@@ -216,7 +216,7 @@ class Table(Component):
         return np.concatenate(([float(t.size), 0.0], t, v))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pulse_kernel(t, y, yp, res, w, P, I):
     w[I[0]] = P[0] + P[1] if P[2] <= t < P[3] else P[0]
 

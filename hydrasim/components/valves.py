@@ -22,7 +22,7 @@ CD = Param("discharge_coefficient", "1", 0.67, "discharge coefficient Cd", "posi
 
 
 # --------------------------------------------------------------------------- orifice
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def orifice_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
@@ -62,7 +62,7 @@ class Orifice(Component):
 
 
 # --------------------------------------------------------------------------- check valve
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def check_valve_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
@@ -113,7 +113,7 @@ class CheckValve(Component):
 
 
 # --------------------------------------------------------------------------- relief valve
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def relief_valve_kernel(t, y, yp, res, w, P, I):
     a = I[0]
     b = I[1]
@@ -344,7 +344,7 @@ class ServoValve(Component):
 
 
 # --------------------------------------------------------------------------- open centre 6/3
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def open_centre_kernel(t, y, yp, res, w, P, I):
     pP = I[0]
     pT = I[1]
