@@ -14,6 +14,7 @@ The numbers live in one geometry vector used by the compiled DAE kernel too
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 
@@ -170,8 +171,31 @@ class Linkage:
                          for i in range(3)])
 
 
+#: linkages read, by (path, modification time, size): a calibration or a
+#: diagnosis builds a replay of the circuit per log and parameter set (some 200
+#: a diagnose round), and reading the excavator's linkage file (its YAML and
+#: its units) was 3 of the 19 ms of each build
+_READ: dict = {}
+
+
 def load_linkage(path) -> Linkage:
+    """The linkage of a file (a copy of the one read before, while the file is
+    unchanged)."""
     path = os.fspath(path)
+    try:
+        st = os.stat(path)
+        key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+    except OSError as exc:
+        raise HydrasimError([Diagnostic(f"cannot read linkage file: {exc.strerror}",
+                                        Location(path))]) from None
+    if key not in _READ:
+        if len(_READ) > 64:
+            _READ.clear()
+        _READ[key] = _read_linkage(path)
+    return copy.deepcopy(_READ[key])      # its users may set parameters over theirs
+
+
+def _read_linkage(path: str) -> Linkage:
     try:
         with open(path) as f:
             spec = yaml.safe_load(f)

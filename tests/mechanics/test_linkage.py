@@ -114,3 +114,30 @@ def test_free_chain_conserves_energy(lk):
                        [0, 0, 0]) - E[0])
     assert drop > 1e4                                    # it really fell
     assert np.ptp(E) < 1e-5 * drop
+
+
+def test_a_linkage_file_is_read_once_while_unchanged_and_each_user_gets_its_own(
+        tmp_path, monkeypatch):
+    """load_linkage keeps what it read by path, modification time and size: a
+    second load parses nothing and is a copy (changing one leaves the other),
+    and a changed file is read again."""
+    import yaml
+
+    from hydrasim.mechanics import linkage as module
+    parsed, safe_load = [], yaml.safe_load
+    monkeypatch.setattr(module.yaml, "safe_load", lambda f: parsed.append(1) or safe_load(f))
+    path = tmp_path / "linkage.yaml"
+    text = LINKAGE.read_text()
+    path.write_text(text)
+    a, b = load_linkage(path), load_linkage(path)
+    assert len(parsed) == 1
+    assert a is not b and np.array_equal(a.G, b.G)
+    a.G[0] += 1.0
+    a.joint_limits[0, 0] = -9.0
+    c = load_linkage(path)
+    assert np.array_equal(c.G, b.G) and c.joint_limits[0, 0] == b.joint_limits[0, 0]
+    assert "[[-40.85, 61.85]" in text
+    path.write_text(text.replace("[[-40.85, 61.85]", "[[-41.85, 61.85]", 1))
+    d = load_linkage(path)
+    assert len(parsed) == 2
+    assert math.degrees(d.joint_limits[0, 0]) == pytest.approx(-41.85)
