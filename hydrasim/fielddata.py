@@ -50,7 +50,14 @@ class Log:
 
     @property
     def dt(self) -> float:
-        return float(np.median(np.diff(self.t)))
+        """The median sample step [s] (kept while ``t`` is the same array of the
+        same ends: a diagnosis asks for it some 45,000 times)."""
+        key = (id(self.t), self.t.size, float(self.t[0]), float(self.t[-1]))
+        cached = self.__dict__.get("_dt")
+        if cached is None or cached[0] != key:
+            cached = (key, float(np.median(np.diff(self.t))))
+            self.__dict__["_dt"] = cached
+        return cached[1]
 
     def __contains__(self, name: str) -> bool:
         return name in self.columns

@@ -206,8 +206,11 @@ def normalised_residual(rp: Replay, col: str, y: np.ndarray) -> np.ndarray:
     """(simulated - measured) / range(measured) of one channel; 0 where the
     measurement is missing."""
     meas = rp.measured[col]
-    ok = np.isfinite(meas)
-    span = np.ptp(meas[ok]) or 1.0
+    norm = rp.__dict__.setdefault("_norm", {})     # per channel: (where measured, range)
+    if col not in norm:
+        ok = np.isfinite(meas)
+        norm[col] = (ok, np.ptp(meas[ok]) or 1.0)
+    ok, span = norm[col]
     return np.where(ok, (y - meas) / span, 0.0)
 
 
