@@ -2,10 +2,12 @@
 pointer, for ``numba.carray``.
 
 A numba array made this way carries no reference count. The residual takes
-each component's parameter and index rows so (a slice of the packed arrays
-costs an atomic count up and down: 24 ns a component, a quarter of the
-excavator's residual), and IDA's callbacks reach SUNDIALS' vectors and
-matrices so (:mod:`hydrasim.ida_c`). Such a view must not outlive the array
+each component's parameter and index rows so (a slice of the packed numpy
+arrays cost a count up and down and the slice's bounds arithmetic: 24 ns a
+component in a compiled loop, a quarter of the excavator's residual there;
+inside IDA's callbacks, whose arrays already carry no count, a run gained
+4 %), and IDA's callbacks reach SUNDIALS' vectors and matrices so
+(:mod:`hydrasim.ida_c`). Such a view must not outlive the array
 or the memory it points into.
 """
 from __future__ import annotations

@@ -180,12 +180,14 @@ def residual_recording(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, io
 
 
 @njit(cache=True)
-def residual_some(t, y, yp, res, w, fl, hyd, mech, acc, kid, poff, ioff, P, I, rows, rptr,
-                  rslot, rec0, rec):
+def residual_some(t, y, yp, res, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I, rows,
+                  rptr, rslot, rec0, rec):
     """:func:`residual` with only the component rows ``rows`` evaluated
-    again (see :func:`eval_components`; ``w`` holds a whole evaluation, its node
-    values already those of ``y``): the node rows and these components' own
-    rows of ``res`` are F(t, y, y'), the others are left as they were."""
+    again (see :func:`eval_components`; ``w`` holds a whole evaluation, whose
+    node values are set to those of ``y`` first): the node rows and these
+    components' own rows of ``res`` are F(t, y, y'), the others are left as
+    they were."""
+    set_node_values(y, w, fl, hyd, mech, sout)
     eval_components(t, y, yp, res, w, kid, poff, ioff, P, I, rptr, rslot, rec, rows, rec0)
     _node_rows(y, yp, res, w, fl, hyd, mech, acc)
 
@@ -195,6 +197,13 @@ def _node_values(y, w, fl, hyd, mech, sout):
     """Clear the work vector; node pressures, positions, velocities and state
     signals from the state vector."""
     w[:] = 0.0
+    set_node_values(y, w, fl, hyd, mech, sout)
+
+
+@njit(cache=True)
+def set_node_values(y, w, fl, hyd, mech, sout):
+    """Node pressures, positions, velocities and state signals from the state
+    vector into the work vector (its other slots as they are)."""
     for k in range(sout.shape[0]):
         w[sout[k, 0]] = y[sout[k, 1]]
     for k in range(hyd.shape[0]):

@@ -34,8 +34,8 @@ derivative):
 
 A group's call evaluates again only the components that read one of its
 columns (their read sets again, and what their own equations read): the
-work vector is the whole base evaluation's, the group's node values are set
-from the perturbed states, and each component evaluated takes its recorded
+work vector is the whole base evaluation's, its node values are set from
+the perturbed states, and each component evaluated takes its recorded
 part of the shared slots out before its kernel adds the new one (the slots
 kept for that include the driven nodes' force sums, which a linkage's
 dynamics reads). On the 20 t excavator the eight groups evaluate 127 of
@@ -53,7 +53,7 @@ from numba import njit
 from hydrasim.assembly.dispatch import (ALGEBRAIC, CAPACITIVE, DRIVEN, residual,
                                        residual_recording, residual_some)
 from hydrasim.components.base import C_, F_, HYDRAULIC, M_, Q_, V_
-from hydrasim.fluid import compliance, physical_pressure
+from hydrasim.fluid import compliance
 
 # how a recorded slot enters its node row (the partial derivative f_m)
 F_MINUS, F_PLUS, F_COMPLIANCE_YP, F_YP = 0, 1, 2, 3
@@ -61,10 +61,8 @@ F_MINUS, F_PLUS, F_COMPLIANCE_YP, F_YP = 0, 1, 2, 3
 # layout of the packed plan: header of section lengths, then the sections
 _SECTIONS = ("gptr", "gcols", "rptr", "rslot", "rrow", "rfac", "raux",
              "aptr", "ak", "acol", "optr", "orow", "ocol", "sptr", "srow", "scol",
-             "kptr", "krow", "nptr", "nslot", "ncol", "nkind")
-_NSEC = 22
-# how a perturbed column enters the work vector (its node value)
-N_COPY, N_PRESSURE = 0, 1
+             "kptr", "krow")
+_NSEC = 18
 
 
 class Plan:
@@ -154,22 +152,8 @@ class Plan:
                 sec["rfac"].append(f)
                 sec["raux"].append(a)
             sec["rptr"].append(len(sec["rslot"]))
-        for key in ("aptr", "optr", "sptr", "kptr", "nptr"):
+        for key in ("aptr", "optr", "sptr", "kptr"):
             sec[key].append(0)
-        # the work-vector slots a column sets (node values, state signals)
-        values: dict[int, list[tuple[int, int]]] = {}
-        fl, hyd, mech, sout = model.arrays[:4]
-        for b, iy, kind in hyd:
-            if kind == CAPACITIVE:
-                values.setdefault(int(iy), []).append((int(b), N_PRESSURE))
-            elif kind == ALGEBRAIC:
-                values.setdefault(int(iy), []).append((int(b), N_COPY))
-        for b, iy, kind in mech:
-            if kind != DRIVEN:
-                values.setdefault(int(iy), []).append((int(b), N_COPY))
-                values.setdefault(int(iy) + 1, []).append((int(b) + 1, N_COPY))
-        for slot, iy in sout:
-            values.setdefault(int(iy), []).append((int(slot), N_COPY))
         owner_rows = {}
         for c, rows in own.items():
             owner_rows[c] = set().union(*(row_reads[r] for r in rows)) if rows else set()
@@ -208,12 +192,6 @@ class Plan:
             self.evaluated.append(again)
             sec["krow"] += again
             sec["kptr"].append(len(sec["krow"]))
-            for j in G:
-                for slot, kind in values.get(j, []):
-                    sec["nslot"].append(slot)
-                    sec["ncol"].append(j)
-                    sec["nkind"].append(kind)
-            sec["nptr"].append(len(sec["nslot"]))
         head = [len(sec[k]) for k in _SECTIONS]
         self.packed = np.array(head + [v for k in _SECTIONS for v in sec[k]], np.int64)
 
@@ -250,8 +228,6 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
     optr, orow, ocol = _section(plan, 10), _section(plan, 11), _section(plan, 12)
     sptr, srow, scol = _section(plan, 13), _section(plan, 14), _section(plan, 15)
     kptr, krow = _section(plan, 16), _section(plan, 17)
-    nptr, nslot, ncol, nkind = (_section(plan, 18), _section(plan, 19), _section(plan, 20),
-                                _section(plan, 21))
     n = y.shape[0]
     nrec = rslot.shape[0]
     r0 = np.empty(n)
@@ -291,10 +267,7 @@ def fd_jacobian(t, y, yp, cj, JJ, w, scale, plan, fl, hyd, mech, sout, acc, kid,
             yy[j] = y[j] + h
             yyp[j] = yp[j] + cj * h
         w[:] = w0
-        for q in range(nptr[g], nptr[g + 1]):
-            j = ncol[q]
-            w[nslot[q]] = physical_pressure(fl, yy[j]) if nkind[q] == N_PRESSURE else yy[j]
-        residual_some(t, yy, yyp, r1, w, fl, hyd, mech, acc, kid, poff, ioff, P, I,
+        residual_some(t, yy, yyp, r1, w, fl, hyd, mech, sout, acc, kid, poff, ioff, P, I,
                       krow[kptr[g]:kptr[g + 1]], rptr, rslot, rec0, rec1)
         for q in range(optr[g], optr[g + 1]):
             i = orow[q]

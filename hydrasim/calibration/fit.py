@@ -205,13 +205,8 @@ class Calibration:
 def normalised_residual(rp: Replay, col: str, y: np.ndarray) -> np.ndarray:
     """(simulated - measured) / range(measured) of one channel; 0 where the
     measurement is missing."""
-    meas = rp.measured[col]
-    norm = rp.__dict__.setdefault("_norm", {})     # per channel: (where measured, range)
-    if col not in norm:
-        ok = np.isfinite(meas)
-        norm[col] = (ok, np.ptp(meas[ok]) or 1.0)
-    ok, span = norm[col]
-    return np.where(ok, (y - meas) / span, 0.0)
+    ok, span = rp.measured_where[col], rp.measured_range[col]
+    return np.where(ok, (y - rp.measured[col]) / span, 0.0)
 
 
 def averaged(r: np.ndarray, window: float, dt: float) -> np.ndarray:

@@ -160,6 +160,10 @@ class Replay:
         self.requested = list(channels) if channels else None     # as asked (a pool's job)
         self.t = log.t - log.t[0]
         self.measured = {c.column: log.column(c.column) for c in chans}
+        # where each channel was measured, and its range there (the residual's scale)
+        self.measured_where = {k: np.isfinite(m) for k, m in self.measured.items()}
+        self.measured_range = {k: float(np.ptp(m[self.measured_where[k]])) or 1.0
+                               for k, m in self.measured.items()}
         self.nominal = np.array([p.get(self.circuit) for p in self.params])
         self.drive = drive
         self.delay = {col: d.delay for col, d in drive.items()}
