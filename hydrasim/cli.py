@@ -3,7 +3,7 @@
     hydrasim simulate CIRCUIT.yaml [--t-end 2] [-o out.csv]
     hydrasim compare CIRCUIT.yaml LOG.csv [-o report]
     hydrasim calibrate CIRCUIT.yaml LOG.csv... --fit COMP.PARAM[=LOW..HIGH] [-o OUT.yaml]
-    hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [--oil-column] [-o report_dir]
+    hydrasim diagnose CIRCUIT.yaml LOG.csv... --holdout LOG.csv [--no-oil-column] [-o report_dir]
     hydrasim oil-column CIRCUIT.yaml LOG.csv... [-o MEASURED.yaml]
     hydrasim plan CIRCUIT.yaml [--candidates 100] [--scheduler ADDRESS] [-o report_dir]
     hydrasim surrogate train CIRCUIT.yaml LOG.csv... [--holdout LOG.csv] [-o nets.json]
@@ -240,6 +240,10 @@ def cmd_diagnose(args) -> int:
     baseline = fit_params(circuit, specs) if specs else []
     folder = args.output or f"diagnose_{os.path.splitext(os.path.basename(args.circuit))[0]}"
     stem, _ = os.path.splitext(args.circuit)
+    if args.depth < 1 or args.top_k < 1:
+        raise HydrasimError(f"--depth {args.depth}, --top-k {args.top_k}: give whole numbers "
+                            ">= 1 (the defaults: --top-k 3 candidates a batch, --depth 2 "
+                            "batches a round)")
     if not args.lookahead >= 0:
         raise HydrasimError(f"--lookahead {args.lookahead}: give a share of the winner's gain "
                             ">= 0 (0.8: the default; 2: never look ahead)")
@@ -250,7 +254,7 @@ def cmd_diagnose(args) -> int:
                  effects=args.effects.split(",") if args.effects else None,
                  max_effects=args.max_effects, top_k=args.top_k, workers=args.workers,
                  min_gain=args.min_gain, lookahead=args.lookahead,
-                 oil_column=args.oil_column,
+                 oil_column=args.oil_column, depth=args.depth,
                  progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(drep.text(d))
     os.makedirs(folder, exist_ok=True)
@@ -792,15 +796,22 @@ def build_parser() -> argparse.ArgumentParser:
                     "the whole library, see docs/diagnose.md)")
     dg.add_argument("--max-effects", type=int, default=3)
     dg.add_argument("--top-k", type=int, default=3, help="candidates fitted per round")
+    dg.add_argument("--depth", type=int, default=2, metavar="N",
+                    help="a round whose fitted candidates all fail fits the next TOP_K, "
+                         "ranked by the evidence of the fit logs that show them second best, "
+                         "up to N batches (default 2; 1: the best-ranked only)")
     dg.add_argument("--lookahead", type=float, default=0.8, metavar="SHARE",
                     help="a round whose runner-up gains at least SHARE of the winner's "
                          "holdout gain is followed one round further on both; the branch "
                          "ending lower on the holdout is kept (above 1: greedy)")
     dg.add_argument("--min-gain", type=float, default=0.03, help="holdout cost reduction an "
                     "effect must bring to be added (default 0.03)")
-    dg.add_argument("--oil-column", action="store_true", help="first measure the oil column "
-                    "(bulk modulus, port volumes, pressure-reading lag) from the fit logs' held "
-                    "cylinders and set it in the circuit (see 'hydrasim oil-column')")
+    dg.add_argument("--oil-column", action=argparse.BooleanOptionalAction, default=True,
+                    help="first measure the oil column (bulk modulus, port volumes, "
+                    "pressure-reading lag, ring-down friction) from the fit logs' held "
+                    "cylinders and set it in the circuit if the holdout cost does not rise "
+                    "(see 'hydrasim oil-column'; default: on; logs without held cylinders "
+                    "change nothing); --no-oil-column: fit those effects from the library")
     dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
     dg.set_defaults(func=cmd_diagnose)

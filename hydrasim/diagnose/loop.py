@@ -41,7 +41,15 @@ One round:
    holdout logs are blind to (:func:`_blind`: switched off there at its
    fitted values it could not move their cost by a tenth of ``min_gain``)
    is judged by that AIC too, and wins only a round in which no candidate
-   the holdout sees qualifies;
+   the holdout sees qualifies. A batch in which every candidate fails is
+   followed by one more (``depth``, default 2 batches a round): the next
+   ``top_k`` ranked by their evidence without the fit log that shows them
+   best (:func:`_spread`, at least :data:`MIN_SPREAD`), since the plain
+   evidence also ranks what explains one log's own residual and nothing on
+   the others (on the excavator after the measured oil column the bucket's
+   end cushion, 0.81 of bucket_curldump's residual and 0.00 of the other
+   two's, lost 2.3 % on the holdout; the tank line's back pressure, 0.48 and
+   0.65 of two logs', won the second batch by 35.7 %);
 4. the winner (the best holdout gain) is added if it lowers the holdout cost by at least ``min_gain``
    (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
    the excavator, where one effect acts on one of three cylinders seen by
@@ -106,6 +114,8 @@ class Round:
     # a close round followed one round further on both branches: per branch its
     # name, gain, the next round's winner and the holdout cost after it
     lookahead: list[dict] = field(default_factory=list)
+    # per candidate, the evidence with the log that shows it best left out (_spread)
+    spread: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -315,6 +325,27 @@ def _score(d, e, two_sided: bool = False) -> tuple[float, int]:
     return (de * de / (dd * ee), -1) if two_sided else (0.0, 1)
 
 
+def _spread(pairs, cuts, way: int) -> float:
+    """The evidence with the fit log that shows a candidate best left out: per
+    log (``cuts``: where each log's part of the residual starts), the share
+    of that log's residual the change removes to first order (the better of
+    the ``pairs`` (change, residual): full and averaged), stepping the way
+    the whole residual asks (``way``, as from :func:`_score`; a log asking
+    the other way gives 0); the second best of these (one log: its share).
+    An effect that explains one log alone scores 0 here."""
+    shares = []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        best = 0.0
+        for d, e in pairs:
+            d, e = d[a:b], e[a:b]
+            dd, ee, de = float(np.dot(d, d)), float(np.dot(e, e)), float(np.dot(d, e))
+            if dd > 0 and ee > 0 and de * way < 0:
+                best = max(best, de * de / (dd * ee))
+        shares.append(best)
+    shares.sort(reverse=True)
+    return shares[1] if len(shares) > 1 else shares[0] if shares else 0.0
+
+
 def _two_sided(c: Candidate) -> bool:
     return all(p.lo < off < p.hi for p, off in zip(c.params, c.off))
 
@@ -338,7 +369,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
              max_effects: int = 3, top_k: int = 3, min_gain: float = 0.03,
              min_evidence: float = 0.02, workers: int | None = None,
              rtol: float | None = None, effects: list[str] | None = None,
-             coarse: float = 0.2, lookahead: float = 0.8, oil_column: bool = False,
+             coarse: float = 0.2, lookahead: float = 0.8, oil_column: bool = True,
+             depth: int = 2,
              progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Find, fit and add the effects the circuit lacks (see module docstring).
 
@@ -351,14 +383,21 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     never, the greedy loop); ``progress``: called with a line of text as
     the diagnosis goes (the start, each round's evidence and fits, a close
     round, the backward step), for a user watching a run of minutes;
-    ``oil_column``: first measure the oil column from the fit logs' held
+    ``depth``: a round whose ``top_k`` fitted candidates all fail fits the
+    next ``top_k`` ranked by the evidence without the log that shows each
+    best (at least :data:`MIN_SPREAD`), up to ``depth`` batches (module
+    docstring, step 3; 1: only the best-ranked);
+    ``oil_column`` (default on; off: those effects are fitted from the
+    library like any other): first measure the oil column from the fit logs' held
     cylinders (:mod:`hydrasim.diagnose.oil_column`: the effective bulk
     modulus, the port volumes, the pressure readings' lag, the cylinders'
     friction from their ring-downs) and set it in
     (a copy of) the circuit if that does not raise the holdout cost (the fit
     cost without holdout logs), and leave out of the library the effects it
     measured (:data:`OIL_COLUMN_EFFECTS`, and the lossy hose wall when the oil
-    loses nothing); the before metrics are the given circuit's."""
+    loses nothing); the before metrics are the given circuit's. Logs with
+    no held cylinder (fewer than three chambers at two positions) change
+    nothing, and the library stays whole."""
     t0 = time.perf_counter()
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
@@ -404,7 +443,7 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
             f"{len(holdout)} holdout logs, {pool.workers} processes; start: fit cost "
             f"{cost_fit:.4g}" + (f", holdout cost {cost_hold:.4g}" if holdout else ""))
         ctx = _Context(circuit, fit_logs, holdout, channels, rtol, probe_rtol, coarse, pool,
-                       top_k, min_gain, min_evidence, groups, say)
+                       top_k, min_gain, min_evidence, depth, groups, say)
         path = _Path(params, values, ci, cost_fit, cost_hold, [], set(), set(), set(), lib, [])
         pending = None                    # a round already run for the chosen branch
         while len(path.accepted) < max_effects:
@@ -526,6 +565,7 @@ class _Context:
     top_k: int
     min_gain: float
     min_evidence: float
+    depth: int
     groups: object
     say: Callable[[str], None]
     local_runs: int = 0        # the rounds' reference runs outside the pool
@@ -586,17 +626,18 @@ def _close_second(tried: list[dict], best, share: float):
 def _round(ctx: _Context, path: _Path):
     """One round on ``path`` (module docstring, steps 1-4): the evidence, the
     fits of the best-ranked candidates and of last round's runners-up, and the
-    verdicts. Strikes the failed candidates from the path's library and sets
-    its runners-up; accepts nothing. Returns (Round, best (candidate, entry)
+    verdicts; a batch that wins nothing is followed by the next ``ctx.depth``
+    - 1 at most (:func:`_fit_batch`). Strikes the failed candidates from the
+    path's library and sets its runners-up; accepts nothing. Returns (Round, best (candidate, entry)
     or None, the fitted entries)."""
     # the shared settings
-    circuit, fit_logs, holdout, channels = ctx.circuit, ctx.fit_logs, ctx.holdout, ctx.channels
+    circuit, fit_logs, channels = ctx.circuit, ctx.fit_logs, ctx.channels
     rtol, probe_rtol, coarse = ctx.rtol, ctx.probe_rtol, ctx.coarse
     pool, groups = ctx.pool, ctx.groups
-    top_k, min_gain, min_evidence = ctx.top_k, ctx.min_gain, ctx.min_evidence
+    top_k, min_evidence = ctx.top_k, ctx.min_evidence
     # the path's model; the sets and the library are the path's own (changed here)
     params, values = path.params, path.values
-    cost_fit, cost_hold = path.cost_fit, path.cost_hold
+    cost_fit = path.cost_fit
     accepted, rejected, gridded, lib = path.accepted, path.rejected, path.gridded, path.lib
     runners_up = path.runners_up
     t_round = time.perf_counter()
@@ -672,10 +713,13 @@ def _round(ctx: _Context, path: _Path):
             probes[i] = r
             pool_c[i].probe = list(g)
     e, e_smooth = e_probe if e_probe is not None else (None, None)
-    evidence = []
+    # where each fit log's residual starts and ends (residual_pair's order)
+    cuts = np.cumsum([0] + [sum(len(y) for y in sim.values()) for _, sim in bases])
+    evidence, spread = [], {}
     for c, r in zip(pool_c, probes):
         if r is None or e is None:
             evidence.append((c, 0.0))
+            spread[c.name] = 0.0
             continue
         # the better of the full residual and the one averaged over the coarse
         # window (a stiffness or air probe shifts the ringing's phase: its full
@@ -685,6 +729,7 @@ def _round(ctx: _Context, path: _Path):
         if way < 0:               # the residual asks for the other direction
             c.probe = _mirrored(c)
         evidence.append((c, s))
+        spread[c.name] = _spread([(r[0] - e, e), (r[1] - e_smooth, e_smooth)], cuts, way)
     evidence.sort(key=lambda ce: -ce[1])
     tried = []
     best = None
@@ -692,9 +737,9 @@ def _round(ctx: _Context, path: _Path):
     # evidence now (a first-order score can miss what a fit finds: after the
     # hoses on dig_1m, the boom friction's probe no longer ranks it in the top
     # three); a runner-up takes none of the others' places
-    chosen = [(c, sc) for c, sc in evidence if c.name not in runners_up
-              and sc >= min_evidence][:top_k]
-    chosen += [(c, sc) for c, sc in evidence if c.name in runners_up]
+    ranked = [(c, sc) for c, sc in evidence if c.name not in runners_up
+              and sc >= min_evidence]
+    chosen = ranked[:top_k] + [(c, sc) for c, sc in evidence if c.name in runners_up]
     t_fits = time.perf_counter()
     k_round = len(path.rounds) + 1
     ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
@@ -702,6 +747,50 @@ def _round(ctx: _Context, path: _Path):
             f"({len(jobs)} simulated, {sum(map(len, jobs))} runs) in {t_fits - t_round:.0f} s; "
             "fitting " +
             (", ".join(c.name for c, _ in chosen) or "nothing"))
+    batch = 1
+    path.runners_up = set()
+    while True:
+        best = _fit_batch(ctx, path, chosen, tried)
+        for t_ in tried[len(tried) - len(chosen):]:
+            t_["batch"] = batch
+        if best is not None or batch >= ctx.depth:
+            break
+        # every candidate fitted failed: the first-order evidence ranked what
+        # explains one fit log's own residual (on the excavator after the measured
+        # oil column, bucket_curldump's held arm at the bucket's end stop: 0.81 of
+        # that log's residual, 0.00 of the others'), not what carries over to the
+        # holdout. The next batch is the best by the evidence the other logs
+        # give (:func:`_spread`; the back pressure: 0.48 and 0.65 of two logs'),
+        # those at least MIN_SPREAD
+        done = {t_["name"] for t_ in tried}
+        chosen = sorted((ce for ce in ranked if ce[0].name not in done
+                         and spread[ce[0].name] >= MIN_SPREAD),
+                        key=lambda ce: -spread[ce[0].name])[:top_k]
+        if not chosen:
+            break
+        batch += 1
+        ctx.say(f"round {k_round}, batch {batch} (every candidate so far failed): fitting "
+                + ", ".join(c.name for c, _ in chosen))
+    rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
+        {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
+        best[0].name if best else None, sigs, lags, t_fits - t_round,
+        time.perf_counter() - t_fits, len(jobs), stops, spread=spread)
+    return rounds_entry, best, tried
+
+
+def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict]):
+    """Fit the ``chosen`` (candidate, evidence) of a round side by side on the
+    path's model, score them, append their entries to ``tried`` and give the
+    verdicts (:func:`_verdicts`: the failed ones struck from the path's
+    library, its runners-up set). Returns the round's best (candidate, entry)
+    among everything tried so far, or None."""
+    circuit, fit_logs, holdout, channels = ctx.circuit, ctx.fit_logs, ctx.holdout, ctx.channels
+    rtol, probe_rtol, coarse, pool = ctx.rtol, ctx.probe_rtol, ctx.coarse, ctx.pool
+    min_gain = ctx.min_gain
+    params, cost_fit, cost_hold = path.params, path.cost_fit, path.cost_hold
+    rejected = path.rejected
+    best = None
+    t_fits = time.perf_counter()
     # the candidates are fitted side by side, one thread each, their runs one log
     # per job in the shared pool (one process per fit left a core idle for the
     # last third of a round: three fits on two cores)
@@ -735,8 +824,11 @@ def _round(ctx: _Context, path: _Path):
         if t_["significant"] and t_["gain"] >= min_gain:
             best = (t_["cand"], t_)
             break
-    runners_up = _verdicts(tried, best, min_gain, rejected, path.retried)
-    for t_ in tried:
+    new = tried[len(tried) - len(chosen):]
+    # the verdicts on this batch (an earlier batch of the round won nothing: its
+    # entries are struck off or, gaining much but not told from "off", kept)
+    path.runners_up = path.runners_up | _verdicts(new, best, min_gain, rejected, path.retried)
+    for t_ in new:
         verdict = "the best of the round" if best and t_["name"] == best[0].name else \
             "kept for the next round (its interval includes off)" if t_["pending"] else \
             "kept for the next round" if t_["kept"] else "rejected"
@@ -744,12 +836,7 @@ def _round(ctx: _Context, path: _Path):
             "holdout gain" if holdout else "AIC gain"
         ctx.say(f"  {t_['name']}: {how} {t_['gain']:+.1%}, {verdict}")
     ctx.say(f"  ({time.perf_counter() - t_fits:.0f} s for the fits)")
-    rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
-        {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
-        best[0].name if best else None, sigs, lags, t_fits - t_round,
-        time.perf_counter() - t_fits, len(jobs), stops)
-    path.runners_up = runners_up
-    return rounds_entry, best, tried
+    return best
 
 
 def _verdicts(tried: list[dict], best, min_gain: float, rejected: set, retried: set) -> set:
@@ -794,6 +881,14 @@ def _aic_share(cost_without: float, cost_with: float, k: int, m: float) -> float
 #: a candidate gaining at least this share of the holdout cost is kept for one
 #: more round though its interval includes "off" (module docstring, step 4)
 LARGE_GAIN = 0.10
+
+#: a round's later batch (``depth``) fits only candidates whose evidence
+#: without the log that shows them best (:func:`_spread`) is at least this: an
+#: effect two logs show. On the excavator after the oil column: the back
+#: pressure 0.48, the bucket's frictions 0.23 (round 1, batch 2 won); after the
+#: last effect the best left 0.06 (a pressure reading's gain, whose fit then
+#: loses 6.8 % on the holdout)
+MIN_SPREAD = 0.10
 
 #: a fitted candidate is "unseen" by the holdout logs when switching it off there
 #: could move their cost by less than this share of ``min_gain``

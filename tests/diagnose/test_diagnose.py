@@ -533,13 +533,64 @@ def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypat
     assert calls == [(), (A,)] and d.accepted == [A] and not d.rounds[0].lookahead
 
 
-def test_a_negative_lookahead_is_refused_on_the_command_line(capsys):
+def test_a_negative_lookahead_or_no_batch_is_refused_on_the_command_line(capsys):
     import hydrasim.cli as cli
     log = ROOT / "data" / "excavator-field" / "boom_updown.csv"
     assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
                      "--lookahead", "-0.5"]) == 1
     err = capsys.readouterr().err
     assert "--lookahead -0.5" in err and ">= 0" in err and "Traceback" not in err
+    assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
+                     "--depth", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "--depth 0" in err and ">= 1" in err and "Traceback" not in err
+
+
+def test_the_spread_is_the_evidence_without_the_log_that_shows_it_best():
+    """Three logs' residuals side by side. A change that removes all of the
+    third log's residual and touches nothing else scores 0 (the other logs
+    do not show it); one along the first log's residual and half along the
+    second's scores the second's share; a log asking for the step against
+    the way the pooled residual asks counts nothing; one log: its own share."""
+    from hydrasim.diagnose.loop import _spread
+    rng = np.random.default_rng(3)
+    e = rng.normal(size=30)
+    cuts = [0, 10, 20, 30]
+    only_third = np.zeros(30)
+    only_third[20:] = -e[20:]
+    assert _spread([(only_third, e)], cuts, 1) == 0.0
+    two = np.zeros(30)
+    two[:10] = -e[:10]
+    half = rng.normal(size=10)
+    half -= half @ e[10:20] / (e[10:20] @ e[10:20]) * e[10:20]     # orthogonal to log 2's e
+    half *= np.linalg.norm(e[10:20]) / np.linalg.norm(half)
+    two[10:20] = -e[10:20] + half                                   # 45 deg off: share 0.5
+    assert _spread([(two, e)], cuts, 1) == pytest.approx(0.5)
+    assert _spread([(two, e)], cuts, -1) == 0.0                     # the other way
+    # the better of the full and the averaged pair counts, log by log
+    assert _spread([(two, e), (only_third, e)], cuts, 1) == pytest.approx(1.0)
+    assert _spread([(two[:10], e[:10])], [0, 10], 1) == pytest.approx(1.0)
+
+
+def test_the_report_says_which_candidates_a_second_batch_fitted():
+    """A candidate fitted in a round's second batch is reported with its
+    pooled evidence and its evidence without the log that shows it best (what
+    ranked it); a first-batch one is not."""
+    from hydrasim.diagnose.loop import Diagnosis, Round
+    from hydrasim.diagnose.report import text
+
+    def fitted(name, gain, batch):
+        return {"name": name, "values": [1.0], "ci95": [(0.5, 1.5)], "units": ["Pa"],
+                "significant": True, "gain": gain, "evidence": 0.199, "batch": batch}
+    r = Round(10.0, [("a", 0.8), ("b", 0.199)], [fitted("a", -0.02, 1), fitted("b", 0.357, 2)],
+              "b", {}, {}, spread={"a": 0.0, "b": 0.478})
+    d = Diagnosis([], np.array([]), np.zeros((0, 2)), [], [r], start_params=[],
+                  start_values=np.array([]))
+    lines = text(d).splitlines()
+    b = next(line for line in lines if "fitted b" in line)
+    assert "batch 2: evidence 0.199, 0.478 without the log that shows it best" in b
+    assert "ACCEPTED" in b
+    assert "batch" not in next(line for line in lines if "fitted a" in line)
 
 
 def test_a_diagnosis_on_two_cores_is_the_diagnosis_on_one(tmp_path):

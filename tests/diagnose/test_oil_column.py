@@ -140,6 +140,40 @@ def test_diagnose_measures_the_oil_column_first(tmp_path):
     assert f"holdout cost {hold0:.4g} -> {hold1:.4g}" in said
 
 
+def test_diagnose_on_the_command_line_measures_the_oil_column_unless_told_not_to(tmp_path):
+    """`hydrasim diagnose` measures the oil column first by default: the
+    measured bulk modulus goes into the diagnosed circuit, its header says so,
+    and the library leaves out the effects it pinned; `--no-oil-column`
+    measures nothing and offers the whole library."""
+    import shutil
+    import subprocess
+    import sys
+    circuit = tmp_path / "lift.yaml"
+    shutil.copy(LIFT, circuit)
+    fit = held_log(tmp_path / "fit.csv")
+    hold = held_log(tmp_path / "hold.csv", cmd=lambda t: lifts(t, (0.5, 2.0, 3.5)), seed=2)
+    improved = tmp_path / "lift.diagnosed.yaml"
+    said = {}
+    for flag in ([], ["--no-oil-column"]):
+        p = subprocess.run([sys.executable, "-m", "hydrasim.cli", "diagnose", str(circuit),
+                            fit.path, "--holdout", hold.path, "--effects",
+                            "coulomb_friction,bulk_modulus", "--max-effects", "1",
+                            "-o", str(tmp_path / "rep"), *flag],
+                           capture_output=True, text=True, timeout=600)
+        assert p.returncode == 0, p.stderr
+        said[tuple(flag)] = (p.stderr, improved.read_text(),
+                             hydrasim.load_circuit(improved).fluid.bulk_modulus)
+    err, text, beta = said[()]
+    assert "oil column applied: fluid.bulk_modulus" in err
+    assert "bulk_modulus" in err.split("left out of the library")[0].splitlines()[-1]
+    assert "diagnose: 1 candidate effects" in err
+    assert "# oil column measured from the fit logs' held cylinders" in text
+    assert beta == pytest.approx(BETA, rel=0.02)
+    err, text, beta = said[("--no-oil-column",)]
+    assert "oil column" not in err and "oil column measured" not in text
+    assert "diagnose: 2 candidate effects" in err
+
+
 def test_oil_column_on_the_command_line(tmp_path):
     """`hydrasim oil-column CIRCUIT LOG -o NEW`: the report, a new circuit
     file with the measured values that loads, the user's file untouched; -o
