@@ -42,8 +42,8 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | command_delay | each driven command | ``drive:COLUMN.delay`` [s] (transport delay) |
 | command_gain | each driven command or load | ``drive:COLUMN.gain`` [1] (its scale) |
 | sensor_lag | each compared channel | ``channel:COLUMN.lag`` [s] (first-order) |
-| sensor_offset | each compared channel | ``channel:COLUMN.offset`` |
-| sensor_gain | each compared channel | ``channel:COLUMN.gain`` [1] |
+| sensor_offset | each compared channel | ``channel:COLUMN.offset`` (a sensor's output that a controller also reads: that sensor's ``offset``, inside the loop) |
+| sensor_gain | each compared channel | ``channel:COLUMN.gain`` [1] (a sensor's output that a controller also reads: that sensor's ``gain``) |
 """
 from __future__ import annotations
 
@@ -361,10 +361,29 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             "error of the command signal, the valve's gain, or a logged force's scale"))
     _, chans, _ = channel_map(circuit)
     declared_lag = {c.column: c.lag for c in chans}
+    trace_of = {c.column: c.trace for c in chans}
     for col in (channels or list(declared_lag)):
         out.append(_offered(circuit, "sensor_lag", col, [f"channel:{col}.lag"],
                             declared_lag.get(col, 0.0), 0.02, 0.0, 0.5,
                             "slow sensor or filter: the measurement is a smoothed, late copy"))
+        loop = _loop_sensor(circuit, trace_of.get(col, ""))
+        if loop is not None:
+            # the reading a controller closes its loop on: a calibration error of
+            # that sensor is inside the loop (the loop holds the reading at the
+            # command and moves the machine instead), so it is fitted as the
+            # sensor's own offset and gain, not as a difference of the logged copy
+            sensor = circuit.component(loop)
+            off0, g0 = float(sensor["offset"]), float(sensor["gain"])
+            out.append(Candidate("sensor_offset", col, [_fp(
+                circuit, [f"{loop}.offset"], -1e30, 1e30, off0)], [off0], [None],
+                f"offset of {loop}, which the loop closes on: the machine sits off, "
+                "the reading follows the command"))
+            out.append(Candidate("sensor_gain", col, [_fp(
+                circuit, [f"{loop}.gain"], min(0.5 * g0, 2 * g0), max(0.5 * g0, 2 * g0),
+                g0)], [g0], [1.05 * g0],
+                f"gain of {loop}, which the loop closes on: the loop's gain and the "
+                "machine's stroke scale, the reading follows the command"))
+            continue
         out.append(Candidate("sensor_offset", col, [_fp(
             circuit, [f"channel:{col}.offset"], -1e30, 1e30, 0.0)], [0.0], [None],
             "sensor offset: a constant difference"))
@@ -372,3 +391,16 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
             circuit, [f"channel:{col}.gain"], 0.5, 2.0, 1.0)], [1.0], [1.05],
             "sensor gain: a difference proportional to the reading"))
     return out
+
+
+def _loop_sensor(circuit: Circuit, trace: str) -> str | None:
+    """The sensor whose output ``trace`` (``SENSOR.out``) is, when that output
+    also feeds another component (a controller's measurement): the compared
+    reading is then inside a loop. None otherwise (a node's trace, a sensor
+    read by nothing but the log)."""
+    name, _, port = trace.partition(".")
+    comp = circuit.components.get(name)
+    if comp is None or port != "out" or not comp.type_name.endswith("_sensor"):
+        return None
+    feeds = any(src == (name, "out") for src, _, _ in circuit.signals)
+    return name if feeds else None

@@ -985,13 +985,17 @@ def _sensor_residual(bases, c: Candidate, v: float, window: float):
 
 
 def _fill_offsets(lib: list[Candidate], logs: list[Log]) -> None:
-    """Sensor-offset candidates get bounds and probe from the channel's range."""
+    """Sensor-offset candidates get bounds and probe from the channel's range,
+    around their "off" (0 for a logged copy's offset, the declared one for a
+    sensor inside a loop)."""
     for c in lib:
         if c.effect == "sensor_offset":
             span = max(float(np.nanmax(lg.column(c.target)) - np.nanmin(lg.column(c.target)))
                        for lg in logs if c.target in lg) or 1.0
-            c.params[0] = replace(c.params[0], lo=-0.5 * span, hi=0.5 * span, nominal=0.0)
-            c.probe = [0.02 * span]
+            base = c.off[0]
+            c.params[0] = replace(c.params[0], lo=base - 0.5 * span, hi=base + 0.5 * span,
+                                  nominal=base)
+            c.probe = [base + 0.02 * span]
 
 
 def _metrics_of(circuit, logs, params, values, channels, rtol, pool):

@@ -189,6 +189,34 @@ def test_a_fit_pressed_against_its_bound_is_flagged():
     assert _at_bound(gain, 1.0) == "" and _at_bound(gain, 2.0) == "upper"
 
 
+def test_a_reading_the_loop_closes_on_is_calibrated_inside_the_loop():
+    """The MTS rig's position reading is the sensor's output that its
+    controller reads: a calibration error of it is inside the loop. Closed
+    loop, 1 mm more sensor offset leaves the reading where the command holds
+    it and moves the piston 1 mm (the loop's own steady state); so the
+    library's offset and gain of that reading are the sensor's own, not a
+    difference of the logged copy (which would shift the reading instead).
+    A node's trace (the lift's cyl.x) keeps the logged copy's."""
+    from hydrasim.diagnose.effects import candidates
+    runs = {}
+    for off in (-0.050, -0.049):
+        c = hydrasim.load_circuit(ROOT / "circuits" / "mts_actuator.yaml")
+        c.component("sensor").values["offset"] = off
+        r = hydrasim.simulate(c, t_end=1.0, output_step=0.01)
+        runs[off] = (r["sensor.out"][-1], r["cyl.x"][-1])
+    (read0, x0), (read1, x1) = runs[-0.050], runs[-0.049]
+    assert abs(read1 - read0) < 1e-3 * 1e-3                 # the reading: within 1 um
+    assert x1 - x0 == pytest.approx(-1e-3, rel=1e-3)        # the piston: 1 mm back
+    lib = {x.name: x for x in candidates(hydrasim.load_circuit(
+        ROOT / "circuits" / "mts_actuator.yaml"))}
+    off, gain = lib["sensor_offset(x_meas)"], lib["sensor_gain(x_meas)"]
+    assert off.params[0].key == "sensor.offset" and off.off == [-0.05]
+    assert gain.params[0].key == "sensor.gain" and gain.off == [1.0]
+    assert lib["sensor_lag(x_meas)"].params[0].key == "channel:x_meas.lag"
+    lift = {x.name: x for x in candidates(hydrasim.load_circuit(CIRCUIT))}
+    assert lift["sensor_offset(cyl.x)"].params[0].key == "channel:cyl.x.offset"
+
+
 def test_an_end_cushion_is_fitted_and_probed_below_half_the_stroke():
     """A cushion at each end must be shorter than half the stroke (the
     cylinder refuses a longer one): the effect's bound and probe stay below
