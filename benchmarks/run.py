@@ -240,9 +240,12 @@ def bench_surrogate(repeat, n=100):
     return runs, train
 
 
-def bench_diagnose(repeat):
+def bench_diagnose(repeat, oil_column=True):
     """Issue 6 target: diagnose on three free-air excavator logs (14-18 s each)
-    with the whole effect library and one holdout log, all cores."""
+    with the effect library and one holdout log, all cores. ``oil_column``:
+    the default, the oil column measured first and its effects left out of
+    the library; off: every effect of the library fitted (the whole
+    library, the issue's wording)."""
     import hydrasim
     from hydrasim.diagnose import diagnose
     from hydrasim.fielddata import read_log
@@ -253,7 +256,7 @@ def bench_diagnose(repeat):
     walls, d = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        d = diagnose(c, logs, hold)
+        d = diagnose(c, logs, hold, oil_column=oil_column)
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls), min(walls), max(walls), d
 
@@ -267,8 +270,9 @@ def main(argv=None):
     ap.add_argument("--calibration", action="store_true",
                     help="only the calibration case (5 parameters, one excavator log)")
     ap.add_argument("--diagnose", action="store_true",
-                    help="only diagnose on three free-air excavator logs (the whole effect "
-                    "library; about 6 minutes per run)")
+                    help="only diagnose on three free-air excavator logs (the default, oil "
+                    "column first, then --no-oil-column: the whole effect library; about 1.7 + 1.6 "
+                    "minutes a run)")
     ap.add_argument("--soil", action="store_true",
                     help="only the soil estimation cases (300 samples of dig_1m; the "
                     "soil by type on the three field digs)")
@@ -342,14 +346,18 @@ def main(argv=None):
               f"relief's profile on {os.cpu_count()} processes): {by_type:.1f} s")
         return
     if args.diagnose:
-        med, lo, hi, d = bench_diagnose(args.repeat)
-        per_round = "; ".join(f"round {k}: evidence {r.wall_evidence:.0f} s, fits "
-                              f"{r.wall_fits:.0f} s" for k, r in enumerate(d.rounds, 1))
-        print(f"machine: {machine()}\ndiagnose, 3 free-air excavator logs + 1 holdout, "
-              f"{os.cpu_count()} processes: median {med:.0f} s of {args.repeat} (min {lo:.0f}, "
-              f"max {hi:.0f}); added {', '.join(d.accepted) or 'nothing'}; {d.runs:,} "
-              f"simulations of one log a run ({d.repeats} asked again, handed back)\n  last run: "
-              f"{per_round}")
+        print(f"machine: {machine()}")
+        for oil, label in ((True, "default (the oil column measured first)"),
+                           (False, "--no-oil-column (every effect of the library fitted)")):
+            med, lo, hi, d = bench_diagnose(args.repeat, oil)
+            per_round = "; ".join(f"round {k}: evidence {r.wall_evidence:.0f} s, fits "
+                                  f"{r.wall_fits:.0f} s" for k, r in enumerate(d.rounds, 1))
+            print(f"diagnose {label}, 3 free-air excavator logs + 1 holdout, "
+                  f"{os.cpu_count()} processes: median {med:.0f} s of {args.repeat} (min "
+                  f"{lo:.0f}, max {hi:.0f}); added {', '.join(d.accepted) or 'nothing'}; "
+                  f"{d.runs:,} simulations of one log a run ({d.repeats} asked again, "
+                  f"handed back)\n  last run: {per_round}",
+                  flush=True)
         return
     if args.calibration:
         med, lo, hi, cal = bench_calibration(args.repeat)

@@ -30,7 +30,8 @@ log runs in the one its meta names, so ``diagnose`` runs on both fit digs.
 
 ``--hydraulics FILE``: start from the hydraulics a diagnosis of the free-air
 logs found: every value that FILE (the ``.diagnosed.yaml`` that ``hydrasim
-diagnose circuits/excavator_20t.yaml ...`` wrote) changed from
+diagnose circuits/excavator_20t.yaml ...`` wrote; docs/diagnose.md's dig
+figures: ``--depth 1``, the measured oil column alone) changed from
 ``circuits/excavator_20t.yaml`` is carried into the soil circuit (the same
 machine, the same component names), before the soil fit and the loop.
 
@@ -59,6 +60,12 @@ from hydrasim.soil.dig import DigGeometry, Machine, from_log  # noqa: E402
 
 DIGS = ["dig_surface", "dig_1m", "dig_2m"]
 GOAL = ("arm_cyl.p_cap", "arm_cyl.p_rod", "bucket_cyl.p_cap", "bucket_cyl.p_rod")
+# the dig loop does not measure the oil column again: the hydraulics come from
+# the free-air diagnosis (--hydraulics, which measured it) or the datasheet, and
+# the figures of docs/diagnose.md's dig section were measured so. (The digs'
+# held cylinders give the same bulk modulus and reading lag, docs/oil-column.md,
+# but their ring-downs' friction law is not told apart.)
+DIG_OIL_COLUMN = False
 
 
 def soil_from_statics(circuit, logs) -> E.FEEFit:
@@ -174,7 +181,7 @@ def main(argv=None):
           f"deg, phi {math.degrees(v[0]):.1f} deg, delta "
           f"{math.degrees(v[1]):.1f} deg, c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3; force "
           f"RMS {soil.rms / 1e3:.1f} kN ({soil.seconds:.1f} s)\n")
-    d = diagnose(circuit, fit_logs, hold)
+    d = diagnose(circuit, fit_logs, hold, oil_column=DIG_OIL_COLUMN)
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
     goal_lines(d.before_holdout, d.after_holdout)
@@ -206,7 +213,7 @@ def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
               f"c {v[2] / 1e3:.1f} kPa, gamma {v[3]:.0f} kg/m^3 (held); {fit.law_text(name)}; "
               f"{sf.n} samples, force RMS {sf.rms / 1e3:.1f} kN")
     print(line + "\n")
-    d = diagnose(circuit, fit_logs, hold)
+    d = diagnose(circuit, fit_logs, hold, oil_column=DIG_OIL_COLUMN)
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
     goal_lines(d.before_holdout, d.after_holdout)

@@ -1,6 +1,6 @@
 """The MTS rig's real chirps (issue 6): the effects ``diagnose`` adds to the
 servo-loop circuit (examples/diagnose_mts.py: a slower spool, a smaller
-effect of the measured damper force and the valve's null bias; 135 s, so
+effect of the measured damper force and the valve's null bias; 96 s, so
 not run here) are fitted with the loop gain on the 0 A windows, and on the
 whole held-out 1 A chirp the circuit must do better than the issue's fitted
 second-order transfer function (NRMSE 1.7 %, R 0.9992) and than the
