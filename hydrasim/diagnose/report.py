@@ -2,10 +2,10 @@
 of each channel's residual before and after."""
 from __future__ import annotations
 
+import copy
 import math
 import os
 import textwrap
-
 
 from hydrasim.calibration.fit import ReplaySet
 from hydrasim.diagnose.loop import Diagnosis
@@ -100,19 +100,34 @@ def table(d: Diagnosis) -> str:
     return "\n".join(rows)
 
 
+def before_after(d: Diagnosis, circuit, log, rtol):
+    """(replay, simulated channels before, after) of ``log``: before, the
+    given ``circuit`` at the start values (the report's "before" metrics);
+    after, the diagnosed model: the oil column the diagnosis set in (if it
+    did) and the fitted values."""
+    diagnosed = circuit
+    if d.oil_column_applied:
+        from hydrasim.diagnose import oil_column as OC
+        diagnosed = copy.deepcopy(circuit)
+        OC.apply(diagnosed, d.oil_column)
+    runs = []
+    for c, params, values in ((circuit, d.start_params, d.start_values),
+                              (diagnosed, d.params, d.values)):
+        rp, sim = ReplaySet(c, [log], [p.refs for p in params], None, None,
+                            rtol).runs(values)[0]
+        runs.append(sim)
+    return rp, runs[0], runs[1]
+
+
 def plots(d: Diagnosis, circuit, logs, folder: str, rtol) -> list[str]:
-    """One PNG per log: every channel's residual with the start model and the
-    diagnosed one."""
+    """One PNG per log: every channel's residual with the given circuit and
+    the diagnosed model (:func:`before_after`)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     files = []
     for log in logs:
-        runs = []
-        for params, values in ((d.start_params, d.start_values), (d.params, d.values)):
-            rp, sim = ReplaySet(circuit, [log], [p.refs for p in params], None, None,
-                                rtol).runs(values)[0]
-            runs.append(sim)
+        rp, *runs = before_after(d, circuit, log, rtol)
         cols = list(runs[0])
         fig, axes = plt.subplots(len(cols), 1, figsize=(11, 2.2 * len(cols)), sharex=True,
                                  squeeze=False)

@@ -138,6 +138,17 @@ def test_diagnose_measures_the_oil_column_first(tmp_path):
     said = report.text(d)
     assert "set in the circuit before the loop: fluid.bulk_modulus" in said
     assert f"holdout cost {hold0:.4g} -> {hold1:.4g}" in said
+    # the residual plots' runs are the report's models: before the given
+    # circuit, after the measured oil column with the fitted values (their RMS
+    # errors the metrics'; the plots had shown the given circuit's oil column
+    # with the fitted values)
+    c = hydrasim.load_circuit(LIFT)
+    rp, before, after = report.before_after(d, c, hold, min(float(c.settings.rtol), 1e-7))
+    for rows, sim in ((d.before_holdout, before), (d.after_holdout, after)):
+        for m in rows:
+            err = sim[m.channel] - rp.measured[m.channel]
+            assert float(np.sqrt(np.mean(err ** 2))) == pytest.approx(m.rmse, rel=1e-3), \
+                m.channel
 
 
 def test_diagnose_on_the_command_line_measures_the_oil_column_unless_told_not_to(tmp_path):
