@@ -41,7 +41,9 @@ One round:
    holdout logs are blind to (:func:`_blind`: switched off there at its
    fitted values it could not move their cost by a tenth of ``min_gain``)
    is judged by that AIC too, and wins only a round in which no candidate
-   the holdout sees qualifies. A batch in which every candidate fails is
+   the holdout sees qualifies, and only if its joint refit does not raise
+   the holdout cost by more than ``min_gain`` through the parameters it
+   shares with the holdout (:func:`_qualifies`). A batch in which every candidate fails is
    followed by one more (``depth``, default 2 batches a round): the next
    ``top_k`` ranked by their evidence without the fit log that shows them
    best (:func:`_spread`, at least :data:`MIN_SPREAD`), since the plain
@@ -816,12 +818,16 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict]):
                  "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
                  "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
                  "gain": gain, "significant": significant, "wall": cal.wall,
-                 "blind": unseen, "cal": cal, "cand": c}
+                 "blind": unseen, "cal": cal, "cand": c,
+                 # what the joint refit does to the holdout through the shared
+                 # parameters (a blind effect itself changes nothing there)
+                 "holdout_rise": cal.holdout_cost_after / cost_hold - 1.0
+                 if holdout and unseen else 0.0}
         tried.append(entry)
     # the holdout's verdict first: an effect judged in-sample (the holdout is blind
     # to it) wins only a round in which no effect the holdout sees qualifies
     for t_ in sorted(tried, key=lambda t_: (t_["blind"], -t_["gain"])):
-        if t_["significant"] and t_["gain"] >= min_gain:
+        if _qualifies(t_, min_gain):
             best = (t_["cand"], t_)
             break
     new = tried[len(tried) - len(chosen):]
@@ -834,7 +840,9 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict]):
             "kept for the next round" if t_["kept"] else "rejected"
         how = "AIC gain on the fit logs (the holdout is blind to it)" if t_["blind"] else \
             "holdout gain" if holdout else "AIC gain"
-        ctx.say(f"  {t_['name']}: {how} {t_['gain']:+.1%}, {verdict}")
+        rise = f" (its refit raises the holdout cost {t_['holdout_rise']:+.1%})" \
+            if t_["holdout_rise"] > min_gain else ""
+        ctx.say(f"  {t_['name']}: {how} {t_['gain']:+.1%}{rise}, {verdict}")
     ctx.say(f"  ({time.perf_counter() - t_fits:.0f} s for the fits)")
     return best
 
@@ -854,14 +862,25 @@ def _verdicts(tried: list[dict], best, min_gain: float, rejected: set, retried: 
     won = best[0].name if best is not None else None
     for t_ in tried:
         t_["pending"] = not t_["significant"] and t_["gain"] >= LARGE_GAIN and \
-            t_["name"] not in retried
-        if t_["name"] != won and not (t_["significant"] and t_["gain"] >= min_gain) and \
-                not t_["pending"]:
+            t_.get("holdout_rise", 0.0) <= min_gain and t_["name"] not in retried
+        if t_["name"] != won and not _qualifies(t_, min_gain) and not t_["pending"]:
             rejected.add(t_["name"])
         if t_["pending"]:
             retried.add(t_["name"])
         t_["kept"] = t_["name"] not in rejected
     return {t_["name"] for t_ in tried if t_["kept"] and t_["name"] != won}
+
+
+def _qualifies(t_: dict, min_gain: float) -> bool:
+    """A fitted entry may be added: told from "off", gaining ``min_gain``
+    (on the holdout, or by AIC where the holdout is blind to it) and, judged
+    by AIC, its joint refit not raising the holdout cost by more than
+    ``min_gain`` through the parameters it shares with the holdout (tried on
+    the excavator with the bucket's end-stop stiffness as a candidate: AIC
+    +54 % on the fit logs, and the back pressure and the bucket's friction
+    refitted with it cost the holdout 8.6 %; docs/diagnose.md)."""
+    return t_["significant"] and t_["gain"] >= min_gain and \
+        t_.get("holdout_rise", 0.0) <= min_gain
 
 
 def _aic_gain(cost_fit: float, cal, k: int) -> float:

@@ -53,6 +53,8 @@ def text(d: Diagnosis) -> str:
                 else "not added this round (another gains more)" if f.get("kept")
                 else "rejected")
             why = "" if f["significant"] else " (interval includes 'off')"
+            if f.get("holdout_rise", 0.0) > 0.005:
+                why += f" (its refit raises the holdout cost {100 * f['holdout_rise']:+.1f} %)"
             edge = [side for side in f.get("at_bound", []) if side]
             if edge:
                 why += f" (at its {edge[0]} bound: it may stand in for another effect)"

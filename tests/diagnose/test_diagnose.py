@@ -272,6 +272,24 @@ def test_an_effect_the_holdout_cannot_see_is_judged_on_the_fit_logs(tmp_path):
     assert nrmse(d.after_holdout) == pytest.approx(nrmse(d.before_holdout), rel=0.02)
 
 
+def test_an_effect_judged_on_the_fit_logs_must_not_cost_the_holdout():
+    """An effect the holdout is blind to is judged by AIC, but its joint refit
+    moves the parameters it shares with the holdout: one whose refit raises
+    the holdout cost by more than min_gain does not qualify, is not kept
+    for a second look and is struck off; at 1 % it qualifies."""
+    from hydrasim.diagnose.loop import _qualifies, _verdicts
+    entry = {"name": "end_stop_stiffness(cyl)", "significant": True, "gain": 0.54,
+             "blind": True, "holdout_rise": 0.086}
+    assert not _qualifies(entry, 0.03)
+    rejected, retried = set(), set()
+    assert _verdicts([entry], None, 0.03, rejected, retried) == set()
+    assert rejected == {"end_stop_stiffness(cyl)"} and not entry["pending"]
+    entry.update(significant=False, holdout_rise=0.086)      # not even kept once
+    assert _verdicts([entry], None, 0.03, set(), set()) == set() and not entry["pending"]
+    entry.update(significant=True, holdout_rise=0.01)
+    assert _qualifies(entry, 0.03)
+
+
 def test_a_declared_cushion_has_its_throttle_refitted(tmp_path):
     """The circuit declares the cushions' length (30 mm, as a datasheet would)
     with a guessed throttle of 6 mm^2; the machine's is 2 mm^2: the throttle is
