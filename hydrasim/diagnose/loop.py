@@ -337,13 +337,9 @@ def _spread(pairs, cuts, way: int) -> float:
     An effect that explains one log alone scores 0 here."""
     shares = []
     for a, b in zip(cuts[:-1], cuts[1:]):
-        best = 0.0
-        for d, e in pairs:
-            d, e = d[a:b], e[a:b]
-            dd, ee, de = float(np.dot(d, d)), float(np.dot(e, e)), float(np.dot(d, e))
-            if dd > 0 and ee > 0 and de * way < 0:
-                best = max(best, de * de / (dd * ee))
-        shares.append(best)
+        # _score two-sided: the share either way and the way this log asks
+        scored = [_score(d[a:b], e[a:b], two_sided=True) for d, e in pairs]
+        shares.append(max((s for s, w in scored if w == way), default=0.0))
     shares.sort(reverse=True)
     return shares[1] if len(shares) > 1 else shares[0] if shares else 0.0
 
@@ -752,9 +748,7 @@ def _round(ctx: _Context, path: _Path):
     batch = 1
     path.runners_up = set()
     while True:
-        best = _fit_batch(ctx, path, chosen, tried)
-        for t_ in tried[len(tried) - len(chosen):]:
-            t_["batch"] = batch
+        best = _fit_batch(ctx, path, chosen, tried, batch)
         if best is not None or batch >= ctx.depth:
             break
         # every candidate fitted failed: the first-order evidence ranked what
@@ -780,9 +774,10 @@ def _round(ctx: _Context, path: _Path):
     return rounds_entry, best, tried
 
 
-def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict]):
+def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int = 1):
     """Fit the ``chosen`` (candidate, evidence) of a round side by side on the
-    path's model, score them, append their entries to ``tried`` and give the
+    path's model, score them, append their entries (marked with their
+    ``batch``, the round's first = 1) to ``tried`` and give the
     verdicts (:func:`_verdicts`: the failed ones struck from the path's
     library, its runners-up set). Returns the round's best (candidate, entry)
     among everything tried so far, or None."""
@@ -818,7 +813,7 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict]):
                  "ci95": new_ci.tolist(), "units": [p.unit for p in c.params],
                  "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
                  "gain": gain, "significant": significant, "wall": cal.wall,
-                 "blind": unseen, "cal": cal, "cand": c,
+                 "blind": unseen, "cal": cal, "cand": c, "batch": batch,
                  # what the joint refit does to the holdout through the shared
                  # parameters (a blind effect itself changes nothing there)
                  "holdout_rise": cal.holdout_cost_after / cost_hold - 1.0
