@@ -12,7 +12,9 @@ def sensor_kernel(t, y, yp, res, w, P, I):
     w[I[1]] = P[0] * w[I[0] + int(P[2])] + P[1]
 
 
-class _Sensor(Component):
+class Sensor(Component):
+    """The sensors' base: ``out = gain * quantity + offset`` of the node at
+    ``port`` (``slot``: which of the node's quantities)."""
     kernel = sensor_kernel
     acts_on_ports = False
     slot = 0
@@ -29,7 +31,7 @@ def _doc(what, unit, kind):
 
 
 @register
-class PressureSensor(_Sensor):
+class PressureSensor(Sensor):
     __doc__ = _doc("Pressure", "p [Pa]", "hydraulic")
     type_name = "pressure_sensor"
     ports = (Port("port", HYDRAULIC), Port("out", SIGNAL_OUT, "pressure [Pa]"))
@@ -37,7 +39,7 @@ class PressureSensor(_Sensor):
 
 
 @register
-class PositionSensor(_Sensor):
+class PositionSensor(Sensor):
     __doc__ = _doc("Position", "x [m]", "translational")
     type_name = "position_sensor"
     ports = (Port("port", TRANSLATIONAL), Port("out", SIGNAL_OUT, "position [m]"))
@@ -45,7 +47,7 @@ class PositionSensor(_Sensor):
 
 
 @register
-class VelocitySensor(_Sensor):
+class VelocitySensor(Sensor):
     __doc__ = _doc("Velocity", "v [m/s]", "translational")
     type_name = "velocity_sensor"
     ports = (Port("port", TRANSLATIONAL), Port("out", SIGNAL_OUT, "velocity [m/s]"))
@@ -53,7 +55,7 @@ class VelocitySensor(_Sensor):
 
 
 @register
-class AngleSensor(_Sensor):
+class AngleSensor(Sensor):
     __doc__ = _doc("Angle", "angle [rad]", "rotational")
     type_name = "angle_sensor"
     ports = (Port("port", ROTATIONAL), Port("out", SIGNAL_OUT, "angle [rad]"))
@@ -61,7 +63,7 @@ class AngleSensor(_Sensor):
 
 
 @register
-class SpeedSensor(_Sensor):
+class SpeedSensor(Sensor):
     __doc__ = _doc("Speed", "omega [rad/s]", "rotational")
     type_name = "speed_sensor"
     ports = (Port("port", ROTATIONAL), Port("out", SIGNAL_OUT, "speed [rad/s]"))

@@ -54,6 +54,7 @@ from hydrasim.calibration.fit import FitParam
 from hydrasim.calibration.replay import ParamRef
 from hydrasim.circuit import Circuit
 from hydrasim.compare import channel_map
+from hydrasim.components.sensors import Sensor
 from hydrasim.soil.estimate import OFFSET_LIMITS
 
 ATMOSPHERE = 101325.0    # [Pa abs]: the lowest back pressure a refit may reach
@@ -400,7 +401,7 @@ def _loop_sensor(circuit: Circuit, trace: str) -> str | None:
     read by nothing but the log)."""
     name, _, port = trace.partition(".")
     comp = circuit.components.get(name)
-    if comp is None or port != "out" or not comp.type_name.endswith("_sensor"):
+    if not isinstance(comp, Sensor) or port != "out":
         return None
     feeds = any(src == (name, "out") for src, _, _ in circuit.signals)
     return name if feeds else None

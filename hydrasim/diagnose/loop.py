@@ -145,6 +145,10 @@ class Diagnosis:
     oil_column: object = None
     oil_column_applied: list = field(default_factory=list)
     oil_column_costs: tuple = ()
+    # the circuit the loop ran on (the given one, the measured oil column set in
+    # a copy if it was) and the holdout gain an effect had to reach
+    circuit: Circuit | None = None
+    min_gain: float = 0.03
 
     @property
     def accepted(self) -> list[str]:
@@ -497,7 +501,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         pool.shutdown()
     return Diagnosis(params, values, ci, accepted, rounds, before_fit, after_fit, before_hold,
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped,
-                     pool.runs + ctx.local_runs, pool.repeats, oc, oc_applied, oc_costs)
+                     pool.runs + ctx.local_runs, pool.repeats, oc, oc_applied, oc_costs,
+                     circuit, min_gain)
 
 
 #: the effects whose physics a measured oil column pins: its stiffness (oil, air,

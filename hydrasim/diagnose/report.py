@@ -2,7 +2,6 @@
 of each channel's residual before and after."""
 from __future__ import annotations
 
-import copy
 import math
 import os
 import textwrap
@@ -53,7 +52,7 @@ def text(d: Diagnosis) -> str:
                 else "not added this round (another gains more)" if f.get("kept")
                 else "rejected")
             why = "" if f["significant"] else " (interval includes 'off')"
-            if f.get("holdout_rise", 0.0) > 0.005:
+            if f.get("holdout_rise", 0.0) > d.min_gain:
                 why += f" (its refit raises the holdout cost {100 * f['holdout_rise']:+.1f} %)"
             edge = [side for side in f.get("at_bound", []) if side]
             if edge:
@@ -105,13 +104,9 @@ def table(d: Diagnosis) -> str:
 def before_after(d: Diagnosis, circuit, log, rtol):
     """(replay, simulated channels before, after) of ``log``: before, the
     given ``circuit`` at the start values (the report's "before" metrics);
-    after, the diagnosed model: the oil column the diagnosis set in (if it
-    did) and the fitted values."""
-    diagnosed = circuit
-    if d.oil_column_applied:
-        from hydrasim.diagnose import oil_column as OC
-        diagnosed = copy.deepcopy(circuit)
-        OC.apply(diagnosed, d.oil_column)
+    after, the diagnosed model: the circuit the loop ran on (with the oil
+    column the diagnosis set in, if it did) at the fitted values."""
+    diagnosed = d.circuit if d.circuit is not None else circuit
     runs = []
     for c, params, values in ((circuit, d.start_params, d.start_values),
                               (diagnosed, d.params, d.values)):

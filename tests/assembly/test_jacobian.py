@@ -11,7 +11,11 @@ from hydrasim.assembly import assemble
 from hydrasim.assembly.jacobian import Plan, fd_jacobian, plain_fd_jacobian
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-CIRCUITS = sorted((ROOT / "circuits").glob("*.yaml")) + sorted((ROOT / "circuits" / "peer").glob("*.yaml"))
+#: the tools' outputs beside a circuit (gitignored): not bundled circuits
+WRITTEN = (".calibrated.yaml", ".diagnosed.yaml", ".planned.yaml")
+CIRCUITS = [p for p in sorted((ROOT / "circuits").glob("*.yaml"))
+            + sorted((ROOT / "circuits" / "peer").glob("*.yaml"))
+            if not p.name.endswith(WRITTEN)]
 
 
 def _both(model, plan, t, y, yp, cj):
