@@ -240,13 +240,6 @@ def cmd_diagnose(args) -> int:
     baseline = fit_params(circuit, specs) if specs else []
     folder = args.output or f"diagnose_{os.path.splitext(os.path.basename(args.circuit))[0]}"
     stem, _ = os.path.splitext(args.circuit)
-    if args.depth < 1 or args.top_k < 1:
-        raise HydrasimError(f"--depth {args.depth}, --top-k {args.top_k}: give whole numbers "
-                            ">= 1 (the defaults: --top-k 3 candidates a batch, --depth 2 "
-                            "batches a round)")
-    if not args.lookahead >= 0:
-        raise HydrasimError(f"--lookahead {args.lookahead}: give a share of the winner's gain "
-                            ">= 0 (0.8: the default; 2: never look ahead)")
     improved = f"{stem}.diagnosed.yaml"
     inputs = [args.circuit] + list(args.logs) + list(args.holdout or [])
     guard_outputs([improved, os.path.join(folder, "report.md")], inputs)
@@ -492,6 +485,20 @@ def cmd_soil(args) -> int:
         changes.append((f"{name}.{key}", shown, unit))
     _write_edited(args.circuit, args.output, changes, header, "fitted")
     return 0
+
+
+def _at_least(low: int):
+    """An argparse type: a whole number >= ``low`` (a count of processes,
+    starts, grid points), refused with what to give instead."""
+    def whole(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            n = None
+        if n is None or n < low:
+            raise argparse.ArgumentTypeError(f"give a whole number >= {low}, got {text!r}")
+        return n
+    return whole
 
 
 def _si(text: str, unit: str, flag: str) -> float:
@@ -776,10 +783,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a log not fitted on: its metrics before and after (repeatable)")
     k.add_argument("--channels", help="comma-separated log columns to fit (default: all "
                    "compared channels)")
-    k.add_argument("--starts", type=int, default=1, help="multistart: the start values plus "
+    k.add_argument("--starts", type=_at_least(1), default=1, help="multistart: the start values plus "
                    "N-1 Latin-hypercube points in the bounds (default 1; use 3-5 where the fit "
                    "may have local minima: the output shows where each start ended)")
-    k.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    k.add_argument("--workers", type=_at_least(1), default=None, help="processes (default: all cores)")
     k.add_argument("-o", "--output", help="calibrated circuit to write "
                    "(default: CIRCUIT.calibrated.yaml beside the circuit)")
     k.set_defaults(func=cmd_calibrate)
@@ -794,9 +801,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "candidate (repeatable)")
     dg.add_argument("--effects", help="comma-separated effect names to consider (default: "
                     "the whole library, see docs/diagnose.md)")
-    dg.add_argument("--max-effects", type=int, default=3)
-    dg.add_argument("--top-k", type=int, default=3, help="candidates fitted per round")
-    dg.add_argument("--depth", type=int, default=2, metavar="N",
+    dg.add_argument("--max-effects", type=_at_least(1), default=3)
+    dg.add_argument("--top-k", type=_at_least(1), default=3, help="candidates fitted per round")
+    dg.add_argument("--depth", type=_at_least(1), default=2, metavar="N",
                     help="a round whose fitted candidates all fail fits the next TOP_K, "
                          "ranked by the evidence of the fit logs that show them second best, "
                          "up to N batches (default 2; 1: the best-ranked only)")
@@ -812,7 +819,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "cylinders and set it in the circuit if the holdout cost does not rise "
                     "(see 'hydrasim oil-column'; default: on; logs without held cylinders "
                     "change nothing); --no-oil-column: fit those effects from the library")
-    dg.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    dg.add_argument("--workers", type=_at_least(1), default=None, help="processes (default: all cores)")
     dg.add_argument("-o", "--output", help="report folder (default diagnose_CIRCUIT)")
     dg.set_defaults(func=cmd_diagnose)
     oc = sub.add_parser("oil-column", help="measure the oil column from the logs' held "
@@ -835,7 +842,7 @@ def build_parser() -> argparse.ArgumentParser:
     me.add_argument("--replay", action="store_true", help="also replay each log through the "
                     "circuit and read the replay alike: measured over replayed cancels the "
                     "method's own bias (one simulation per log)")
-    me.add_argument("--workers", type=int, default=None, help="processes for --replay "
+    me.add_argument("--workers", type=_at_least(1), default=None, help="processes for --replay "
                     "(default: all cores)")
     me.add_argument("--plot", metavar="DIR", help="folder for metering.png")
     me.set_defaults(func=cmd_metering)
@@ -856,7 +863,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "best by utility of volume, time and energy")
     pl.add_argument("circuit", help="AutoDig excavator circuit, e.g. "
                     "circuits/excavator_20t_autodig.yaml")
-    pl.add_argument("--candidates", type=int, default=100, help="candidate digs (100)")
+    pl.add_argument("--candidates", type=_at_least(1), default=100, help="candidate digs (100)")
     pl.add_argument("--seed", type=int, default=0, help="seed of the Latin hypercube (0)")
     pl.add_argument("--range", action="append", metavar="NAME=LOW..HIGH",
                     help="range of an action parameter: start_x (7..9.5 m), bucket_angle "
@@ -875,14 +882,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "while digging (34 MPa)")
     pl.add_argument("--t-max", type=float, default=8.0, help="a dig must be out of the ground "
                     "within this [s] (8)")
-    pl.add_argument("--workers", type=int, default=None, help="local processes (default: all "
+    pl.add_argument("--workers", type=_at_least(1), default=None, help="local processes (default: all "
                     "cores)")
     pl.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. "
                     "tcp://10.0.0.5:8786 (needs hydrasim[cluster])")
     pl.add_argument("--surrogate", metavar="NETS.json", help="screen the candidates on the "
                     "surrogate forward model with these networks (hydrasim surrogate train "
                     "--from-model), then dig the best --confirm of them with the full model")
-    pl.add_argument("--confirm", type=int, default=5, help="surrogate candidates confirmed "
+    pl.add_argument("--confirm", type=_at_least(1), default=5, help="surrogate candidates confirmed "
                     "with the full model (5)")
     pl.add_argument("--controller", default="autodig", help="the autodig component (autodig)")
     pl.add_argument("--linkage", default="att", help="the excavator_linkage component (att)")
@@ -895,7 +902,7 @@ def build_parser() -> argparse.ArgumentParser:
     st = ss.add_parser("train", help="one 3-5-1 network per joint from logs")
     st.add_argument("circuit", help="the excavator circuit (cylinder areas for the load)")
     st.add_argument("logs", nargs="*", help="field log CSV(s) to train on")
-    st.add_argument("--from-model", type=int, metavar="N", help="train on N digs of the "
+    st.add_argument("--from-model", type=_at_least(1), metavar="N", help="train on N digs of the "
                     "AutoDig circuit's full model instead (networks for 'hydrasim plan "
                     "--surrogate')")
     st.add_argument("--holdout", action="append", metavar="LOG",
@@ -904,13 +911,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a log not trained on that chooses among the refined delays "
                     "(repeatable; recommended: training error alone chooses noisily)")
     st.add_argument("--joints", help="comma-separated joints (default boom,arm,bucket)")
-    st.add_argument("--hidden", type=int, default=5, help="hidden nodes (5)")
-    st.add_argument("--max-delay", type=int, default=30, help="largest input delay tried "
+    st.add_argument("--hidden", type=_at_least(1), default=5, help="hidden nodes (5)")
+    st.add_argument("--max-delay", type=_at_least(0), default=30, help="largest input delay tried "
                     "[samples] (30)")
-    st.add_argument("--delay-step", type=int, default=2, help="delay grid step [samples] (2)")
-    st.add_argument("--starts", type=int, default=4, help="random starts per delay (4)")
+    st.add_argument("--delay-step", type=_at_least(1), default=2, help="delay grid step [samples] (2)")
+    st.add_argument("--starts", type=_at_least(1), default=4, help="random starts per delay (4)")
     st.add_argument("--seed", type=int, default=0)
-    st.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    st.add_argument("--workers", type=_at_least(1), default=None, help="processes (default: all cores)")
     st.add_argument("-o", "--output", help="networks JSON to write (default actuators.json)")
     se = ss.add_parser("evaluate", help="free-run errors of trained networks on logs")
     se.add_argument("nets", help="networks JSON from 'hydrasim surrogate train'")
@@ -925,7 +932,7 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("envelope", help="working envelope of an excavator linkage (+ PNG)")
     e.add_argument("linkage", help="linkage YAML, e.g. linkage/excavator_20t.yaml")
     e.add_argument("-o", "--output", help="PNG to write (default envelope.png)")
-    e.add_argument("--grid", type=int, default=40, help="grid points per joint (40)")
+    e.add_argument("--grid", type=_at_least(2), default=40, help="grid points per joint (40)")
     e.set_defaults(func=cmd_envelope)
     v = sub.add_parser("validate", help="load a circuit and check that it is well posed")
     v.add_argument("circuit")

@@ -73,3 +73,28 @@ def test_an_internal_error_is_reported_as_a_bug_with_its_traceback_in_a_file(mon
     assert "Traceback" in text and "ZeroDivisionError" in text
     import os
     os.unlink(path)
+
+
+
+def test_counts_out_of_range_are_refused_by_the_parser(capsys):
+    """A count (processes, starts, grid points) below its least is refused
+    before anything runs, naming the option (``envelope --grid 0`` was an
+    internal error, ``calibrate --starts 0`` a silent single start)."""
+    import pytest
+
+    import hydrasim.cli as cli
+    circuit = str(ROOT / "circuits" / "excavator_20t.yaml")
+    log = str(ROOT / "data" / "excavator-field" / "boom_updown.csv")
+    for argv, says in ((["calibrate", circuit, log, "--starts", "0"], "--starts: give a "
+                        "whole number >= 1, got '0'"),
+                       (["calibrate", circuit, log, "--workers", "-1"], "--workers: give a "
+                        "whole number >= 1, got '-1'"),
+                       (["envelope", str(ROOT / "linkage" / "excavator_20t.yaml"), "--grid",
+                         "1"], "--grid: give a whole number >= 2, got '1'"),
+                       (["calibrate", circuit, log, "--starts", "two"], "--starts: give a "
+                        "whole number >= 1, got 'two'")):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(argv)
+        assert exc.value.code == 2, argv
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, err

@@ -95,6 +95,7 @@ import numpy as np
 from hydrasim.calibration.fit import FitParam, ReplaySet, calibrate, residual_pair
 from hydrasim.calibration.pool import SimPool
 from hydrasim.circuit import Circuit
+from hydrasim.errors import HydrasimError
 from hydrasim.diagnose.effects import Candidate, candidates
 from hydrasim.diagnose.signature import dead_stops, is_position, signature, strongest
 from hydrasim.fielddata import Log
@@ -401,6 +402,8 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
     no held cylinder (fewer than three chambers at two positions) change
     nothing, and the library stays whole."""
     t0 = time.perf_counter()
+    _check_settings(max_effects, top_k, depth, min_gain, lookahead, workers)
+    _check_effects(effects, candidates(circuit, channels))
     holdout = holdout or []
     rtol = rtol if rtol is not None else min(float(circuit.settings.rtol), 1e-7)
     probe_rtol = float(circuit.settings.rtol)
@@ -503,6 +506,41 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
                      after_hold, time.perf_counter() - t0, start_params, start_values, dropped,
                      pool.runs + ctx.local_runs, pool.repeats, oc, oc_applied, oc_costs,
                      circuit, min_gain)
+
+
+def _check_settings(max_effects, top_k, depth, min_gain, lookahead, workers) -> None:
+    """The loop's settings, refused with what to give instead (each named by
+    the command line's option and the keyword)."""
+    bad = []
+    for name, v, default in (("max_effects", max_effects, 3), ("top_k", top_k, 3),
+                             ("depth", depth, 2)):
+        if int(v) != v or v < 1:
+            bad.append(f"--{name.replace('_', '-')} {v} ({name}={v!r}): give a whole "
+                       f"number >= 1 (default {default})")
+    if workers is not None and (int(workers) != workers or workers < 1):
+        bad.append(f"--workers {workers} (workers={workers!r}): give a whole number >= 1 (default: "
+                   "one per core)")
+    if not 0 <= min_gain < 1:
+        bad.append(f"--min-gain {min_gain} (min_gain={min_gain!r}): give the share of the holdout cost "
+                   "an effect must remove, 0 <= share < 1 (default 0.03)")
+    if not lookahead >= 0:
+        bad.append(f"--lookahead {lookahead} (lookahead={lookahead!r}): give a share of the winner's gain "
+                   ">= 0 (default 0.8; above 1: never look ahead)")
+    if bad:
+        raise HydrasimError(bad, "diagnose: settings refused")
+
+
+def _check_effects(effects, offered: list[Candidate]) -> None:
+    """Every effect name asked for is one the library offers for this circuit."""
+    if effects is None:
+        return
+    names = sorted({c.effect for c in offered})
+    unknown = [e for e in effects if e not in names]
+    if unknown:
+        raise HydrasimError(
+            f"effects {', '.join(map(repr, unknown))}: not offered for this circuit; "
+            f"offered: {', '.join(names)} (docs/diagnose.md, the effect library)",
+            "diagnose: effects refused")
 
 
 #: the effects whose physics a measured oil column pins: its stiffness (oil, air,

@@ -4,12 +4,15 @@ one effect of the library switched on, in a circuit that does not declare it
 manoeuvre, hold out another. diagnose must name the effect first, recover its
 parameter within 15 % and cut the holdout NRMSE at least in half; on clean
 data it must add nothing."""
+import re
+
 import numpy as np
 import pytest
 
 import hydrasim
 from hydrasim.calibration.fit import ReplaySet
 from hydrasim.diagnose import diagnose
+from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import read_log
 from tests.calibration.synthetic import command, command_b, make_log
 from tests.conftest import ROOT
@@ -579,17 +582,36 @@ def test_a_close_round_is_followed_one_round_further_on_both(tmp_path, monkeypat
     assert calls == [(), (A,)] and d.accepted == [A] and not d.rounds[0].lookahead
 
 
-def test_a_negative_lookahead_or_no_batch_is_refused_on_the_command_line(capsys):
+def test_settings_out_of_range_and_unknown_effects_are_refused_on_the_command_line(capsys):
+    """Refused before any simulation, saying what to give instead."""
     import hydrasim.cli as cli
     log = ROOT / "data" / "excavator-field" / "boom_updown.csv"
     assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
                      "--lookahead", "-0.5"]) == 1
     err = capsys.readouterr().err
     assert "--lookahead -0.5" in err and ">= 0" in err and "Traceback" not in err
-    assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
-                     "--depth", "0"]) == 1
-    err = capsys.readouterr().err
-    assert "--depth 0" in err and ">= 1" in err and "Traceback" not in err
+    for opt in ("--depth", "--max-effects", "--top-k", "--workers"):   # by the parser
+        with pytest.raises(SystemExit) as exc:
+            cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log),
+                      opt, "0"])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert f"argument {opt}: give a whole number >= 1, got '0'" in err, err
+    for opts, says in ((["--min-gain", "-1"], "0 <= share < 1"),
+                       (["--effects", "coulomb_friction,nosuch"], "'nosuch': not offered")):
+        assert cli.main(["diagnose", str(ROOT / "circuits" / "excavator_20t.yaml"), str(log)]
+                        + opts) == 1, opts
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, err
+    assert "offered: back_pressure, bulk_modulus," in err     # what to give instead
+
+
+def test_settings_out_of_range_are_refused_from_python():
+    c = hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml")
+    for kw, says in (({"depth": 0}, "--depth 0 (depth=0)"), ({"top_k": 1.5}, "--top-k 1.5"),
+                     ({"workers": 0}, "--workers 0"), ({"max_effects": -1}, ">= 1")):
+        with pytest.raises(HydrasimError, match=re.escape(says)):
+            diagnose(c, [], **kw)
 
 
 def test_the_spread_is_the_evidence_without_the_log_that_shows_it_best():
