@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import pathlib
 import sys
 import time
@@ -185,9 +186,7 @@ def main(argv=None):
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
     goal_lines(d.before_holdout, d.after_holdout)
-    if args.plot:
-        for p in report.plots(d, circuit, hold[:1], args.plot, 1e-7):
-            print(f"wrote {p}")
+    _plot(d, circuit, hold, args.plot)
     return d
 
 
@@ -217,7 +216,16 @@ def by_soil_type(circuit, digs, fit_logs, hold, fit_names, args):
     print(report.text(d))
     print(f"\n{time.perf_counter() - t0:.0f} s")
     goal_lines(d.before_holdout, d.after_holdout)
+    _plot(d, circuit, hold, args.plot)
     return d
+
+
+def _plot(d, circuit, hold, folder):
+    """``--plot``: the held-out dig's residual plot into ``folder``."""
+    if folder:
+        os.makedirs(folder, exist_ok=True)
+        for p in report.plots(d, circuit, hold[:1], folder, 1e-7):
+            print(f"wrote {p}")
 
 
 if __name__ == "__main__":
