@@ -453,8 +453,12 @@ def measure(circuit: Circuit, logs: list[Log], settle: float = 0.3, min_r: float
         t = np.asarray(log.t, float)
         dt = float(np.median(np.diff(t)))
         for a in acts:
-            if a.command is None or any(c not in log for c in (a.command, a.position,
-                                                               a.p_cap, a.p_rod)):
+            if a.command is None:
+                continue
+            missing = [c for c in (a.command, a.position, a.p_cap, a.p_rod) if c not in log]
+            if missing:
+                notes.append(f"{a.name}: log {log.name} has no column "
+                             + ", ".join(map(repr, missing)))
                 continue
             x = np.asarray(log.column(a.position), float) - a.position_offset
             if not np.all(np.isfinite(x)):

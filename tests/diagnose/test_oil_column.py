@@ -230,3 +230,16 @@ def test_apply_reads_a_declared_lag_given_with_its_unit(tmp_path):
     done = OC.apply(circuit, oc)
     assert f"channel:cyl.p_cap.lag: 0.002 -> {oc.lag:.6g}" in done
     assert circuit.channels["compare"]["cyl.p_cap"]["lag"] == oc.lag
+
+
+def test_a_log_without_an_actuators_columns_is_named_not_passed_over(tmp_path):
+    """A log lacking the columns that read an actuator (its command, position,
+    chamber pressures) says which, instead of '0 held windows' alone."""
+    f = tmp_path / "short.csv"
+    f.write_text("time [s],boom.cmd [1]\n0,0\n0.1,0\n0.2,0.5\n")
+    oc = OC.measure(hydrasim.load_circuit(ROOT / "circuits" / "excavator_20t.yaml"),
+                    [read_log(f)])
+    assert not oc.identified
+    assert ("boom_cyl: log short has no column 'boom_cyl.length', 'boom_cyl.p_cap', "
+            "'boom_cyl.p_rod'") in oc.text()
+    assert "arm_cyl: log short has no column 'arm.cmd'," in oc.text()
