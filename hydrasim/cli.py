@@ -145,11 +145,16 @@ def _fit_specs(items, circuit) -> dict:
     """--fit 'COMP.PARAM[,COMP.PARAM...][=LOW..HIGH]' items -> {key: (lo, hi) or None}."""
     from hydrasim.calibration import parse_bounds
     from hydrasim.calibration.replay import ParamRef
-    specs = {}
+    specs, given = {}, {}
     for item in items:
         key, _, bounds = item.partition("=")
+        key = key.strip()
+        if key in given:
+            raise HydrasimError(f"--fit {key} is given twice ({given[key]!r} and {item!r}): "
+                                "give each parameter once, with the bounds you mean")
+        given[key] = item
         ref = ParamRef.parse(key.split(",")[0], circuit)
-        specs[key.strip()] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
+        specs[key] = parse_bounds(bounds, ref.unit(circuit)) if bounds else None
     return specs
 
 

@@ -98,3 +98,13 @@ def test_counts_out_of_range_are_refused_by_the_parser(capsys):
         assert exc.value.code == 2, argv
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, err
+
+
+def test_a_parameter_fitted_twice_is_refused(capsys):
+    import hydrasim.cli as cli
+    circuit = str(ROOT / "circuits" / "excavator_20t.yaml")
+    log = str(ROOT / "data" / "excavator-field" / "boom_updown.csv")
+    assert cli.main(["calibrate", circuit, log, "--fit", "boom_cyl.coulomb_friction=0..3e4",
+                     "--fit", "boom_cyl.coulomb_friction=0..2e4"]) == 1
+    err = capsys.readouterr().err
+    assert "--fit boom_cyl.coulomb_friction is given twice" in err and "Traceback" not in err
