@@ -46,8 +46,14 @@ from hydrasim.fielddata import Log
 KEEP = 48
 
 #: finished (or running) jobs a pool remembers, to hand back when the same job
-#: is asked for again (a result is some 150 kB: 14 channels of a 15 s log)
-REMEMBER = 256
+#: is asked for again (a result is some 150 kB: 14 channels of a 15 s log; 1024
+#: of them about 150 MB). The free-air benchmark's diagnosis asks for a job
+#: again up to 573 new jobs after it first ran (measured): every such repeat is
+#: found, so its count of simulations does not depend on how the fit threads
+#: interleave (with 256 it moved by a few between identical runs, 1,865-1,873,
+#: as the threads' order decided which old jobs were still remembered; now
+#: 1,835 every time)
+REMEMBER = 1024
 
 
 class _Runner:
