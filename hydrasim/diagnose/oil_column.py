@@ -175,6 +175,9 @@ class OilColumn:
     oil_damping: float = math.nan           # damping ratio that loss gives the ringing
     declared_bulk_modulus: float = math.nan
     notes: list = field(default_factory=list)
+    # the friction in motion (an excavator's: friction_map.FrictionMap), None if
+    # not measured
+    motion: object = None
 
     @property
     def identified(self) -> bool:
@@ -235,6 +238,17 @@ class OilColumn:
             return {"viscous_friction": value}, why
         return {"coulomb_friction": value, "friction_smoothing": width}, why
 
+    def ring_down_pins(self) -> dict:
+        """Per actuator the ring-down's saturating law ``(F [N], v_eps [m/s])``
+        (:meth:`friction_law`, when the oil loses nothing), the friction near
+        rest that the friction map's Stribeck term starts from."""
+        out = {}
+        for a in self.actuators:
+            law = self.friction_law(a.name) if self.lossless else None
+            if law is not None and "coulomb_friction" in law[0]:
+                out[a.name] = (law[0]["coulomb_friction"], law[0]["friction_smoothing"])
+        return out
+
     def changes(self, circuit: Circuit) -> list[tuple[str, float, str]]:
         """What the measurement changes in ``circuit``, as (key, value [SI],
         unit): the fluid's bulk modulus; per actuator and side the `volume`
@@ -259,13 +273,19 @@ class OilColumn:
                 for name, v in vols.items():
                     out.append((f"{name}.volume", v * (vp - rest) / total, "m^3"))
         units = {"viscous_friction": "N*s/m", "coulomb_friction": "N",
+                 "static_friction": "N", "stribeck_velocity": "m/s",
                  "friction_smoothing": "m/s"}
+        moving = {} if self.motion is None else {
+            name: m for name, m in self.motion.motions.items() if m.told}
         for a in self.actuators:
-            law = self.friction_law(a.name)
-            if law is not None and self.lossless:
-                for name in a.cylinders:
-                    for param, value in law[0].items():
-                        out.append((f"{name}.{param}", value, units[param]))
+            if a.name in moving:           # in motion and, pinned, near rest
+                params = moving[a.name].law()
+            else:
+                law = self.friction_law(a.name) if self.lossless else None
+                params = law[0] if law is not None else {}
+            for name in a.cylinders:
+                for param, value in params.items():
+                    out.append((f"{name}.{param}", value, units[param]))
         if self.lag_told:
             declared = {c.column: c for c in channel_map(circuit)[1]}
             for a in self.actuators:
@@ -322,7 +342,10 @@ class OilColumn:
                         if "viscous_friction" in got else
                         f"{got['coulomb_friction'] / 1e3:.4g} kN tanh(v / "
                         f"{1e3 * got['friction_smoothing']:g} mm/s)")
-                lines.append(f"  friction of {a.name}: {what} per cylinder ({law[1]})")
+                lines.append(f"  friction of {a.name} near rest: {what} per cylinder "
+                             f"({law[1]})")
+        if self.motion is not None:
+            lines.append(self.motion.text())
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -502,6 +525,10 @@ def measure(circuit: Circuit, logs: list[Log], settle: float = 0.3, min_r: float
     oc = OilColumn(acts, chambers, rings, windows,
                    declared_bulk_modulus=float(circuit.fluid.bulk_modulus), notes=notes)
     _fit(oc)
+    if oc.identified:
+        from hydrasim.diagnose import friction_map as FM
+        oc.motion = FM.measure(circuit, logs, acts, oc.lag if oc.lag_told else 0.0,
+                               oc.ring_down_pins())
     return oc
 
 
