@@ -51,7 +51,16 @@ One round:
    the others (on the excavator after the measured oil column the bucket's
    end cushion, 0.81 of bucket_curldump's residual and 0.00 of the other
    two's, lost 2.3 % on the holdout; the tank line's back pressure, 0.48 and
-   0.65 of two logs', won the second batch by 35.7 %);
+   0.65 of two logs', won the second batch by 35.7 %). A candidate that
+   cannot change any holdout log's replay at all (:func:`_unseen`, by the
+   rules of :func:`_acts_on` on the holdout logs' base runs: an end cushion
+   no holdout piston reaches) can only win a round nothing the holdout sees
+   wins: one of the best-ranked ``top_k`` (or a runner-up) is kept out of
+   these batches, its place left empty, and fitted after them, in a last
+   batch of a round that would otherwise end the loop
+   (:func:`_deferred_batch`; on the excavator the bucket's end cushion and
+   cushion throttle had been fitted, and rejected, in every round and both
+   branches of a close one);
 4. the winner (the best holdout gain) is added if it lowers the holdout cost by at least ``min_gain``
    (default 3 %: on clean synthetic data no candidate gains over 0.7 %; on
    the excavator, where one effect acts on one of three cylinders seen by
@@ -452,8 +461,10 @@ def diagnose(circuit: Circuit, fit_logs: list[Log], holdout: list[Log] | None = 
         path = _Path(params, values, ci, cost_fit, cost_hold, [], set(), set(), set(), lib, [])
         pending = None                    # a round already run for the chosen branch
         while len(path.accepted) < max_effects:
-            rnd, best, tried = pending or _round(ctx, path)
+            rnd, best, tried, deferred = pending or _round(ctx, path)
             pending = None
+            if best is None and deferred:
+                best = _deferred_batch(ctx, path, rnd, tried, deferred)
             path.rounds.append(rnd)
             if best is None:
                 break
@@ -630,13 +641,15 @@ class _Path:
     rounds: list
     blind: set = field(default_factory=set)   # accepted on the fit logs' AIC (holdout blind)
     retried: set = field(default_factory=set)  # kept once: large gain, interval includes off
+    unseen: set = field(default_factory=set)   # found blind by the holdout when fitted
 
     def branch(self) -> "_Path":
         """A copy to follow one choice without touching this one."""
         return _Path(list(self.params), self.values.copy(), self.ci.copy(), self.cost_fit,
                      self.cost_hold, list(self.accepted), set(self.rejected),
                      set(self.runners_up), set(self.gridded), copy.deepcopy(self.lib),
-                     list(self.rounds), set(self.blind), set(self.retried))
+                     list(self.rounds), set(self.blind), set(self.retried),
+                     set(self.unseen))
 
     def accept(self, c: Candidate, entry: dict, holdout: bool) -> None:
         cal = entry["cal"]
@@ -780,7 +793,15 @@ def _round(ctx: _Context, path: _Path):
     # three); a runner-up takes none of the others' places
     ranked = [(c, sc) for c, sc in evidence if c.name not in runners_up
               and sc >= min_evidence]
-    chosen = ranked[:top_k] + [(c, sc) for c, sc in evidence if c.name in runners_up]
+    # one the holdout cannot see can win only a round in which nothing it sees
+    # qualifies (step 4): of these, those that would be fitted now are fitted
+    # then, after the other batches (:func:`_deferred_batch`), and take no
+    # other's place
+    back = [(c, sc) for c, sc in evidence if c.name in runners_up]
+    unseen = _unseen(ctx, path, [c for c, _ in ranked[:top_k] + back])
+    deferred = [ce for ce in ranked[:top_k] + back if ce[0].name in unseen]
+    chosen = [ce for ce in ranked[:top_k] + back if ce[0].name not in unseen]
+    ranked = [(c, sc) for c, sc in ranked if c.name not in unseen]
     t_fits = time.perf_counter()
     k_round = len(path.rounds) + 1
     ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
@@ -814,7 +835,55 @@ def _round(ctx: _Context, path: _Path):
         {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
         best[0].name if best else None, sigs, lags, t_fits - t_round,
         time.perf_counter() - t_fits, len(jobs), stops, spread=spread)
-    return rounds_entry, best, tried
+    return rounds_entry, best, tried, deferred
+
+
+def _unseen(ctx: _Context, path: _Path, cands: list[Candidate]) -> set:
+    """The names of the candidates the holdout logs cannot see: those that
+    cannot change any holdout log's replay at all (:func:`_acts_on` on each
+    holdout log's base run at the path's values: a delay of a command the
+    holdout holds at zero, a cushion of the probe's length that no holdout
+    piston reaches), and those an earlier round on this path found blind at
+    their fitted values (:func:`_blind`: the bucket's end cushion, fitted to
+    18 mm, which the holdout's bucket never reaches, though it comes within
+    the probe's length). None without holdout logs."""
+    if not ctx.holdout or not cands:
+        return set()
+    out = {c.name for c in cands if c.name in path.unseen}
+    cands = [c for c in cands if c.name not in out]
+    if not cands:
+        return out
+    current = {r for p in path.params for r in p.refs}
+    bases = _base_runs(ctx.circuit, ctx.holdout, path.params, path.values, ctx.channels,
+                       ctx.probe_rtol)
+    ctx.local_runs += len(ctx.holdout)
+    for c in cands:
+        fitted = any(r in current for p in c.params for r in p.refs)
+        if not any(_acts_on(c, lg, None if fitted else bases[k][0], ctx.circuit)
+                   for k, lg in enumerate(ctx.holdout)):
+            out.add(c.name)
+    return out
+
+
+def _deferred_batch(ctx: _Context, path: _Path, rnd: Round, tried: list[dict], deferred):
+    """The last batch of a round whose other batches won nothing: the
+    candidates the holdout logs cannot see (:func:`_unseen`), judged by the
+    fit logs' AIC and the blind-holdout guard (:func:`_qualifies`). Adds
+    their entries (``deferred`` marked) to ``tried`` and ``rnd``; returns the
+    round's best (candidate, entry) or None."""
+    t0 = time.perf_counter()
+    batch = max((t_["batch"] for t_ in tried), default=0) + 1
+    ctx.say(f"round {len(path.rounds) + 1}, batch {batch} (nothing the holdout sees "
+            "qualifies): fitting the candidates it is blind to, "
+            + ", ".join(c.name for c, _ in deferred))
+    n0 = len(tried)
+    best = _fit_batch(ctx, path, deferred, tried, batch)
+    for t_ in tried[n0:]:
+        t_["deferred"] = True
+    rnd.fitted = [{k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried]
+    rnd.accepted = best[0].name if best else None
+    rnd.wall_fits += time.perf_counter() - t0
+    return best
 
 
 def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int = 1):
@@ -862,6 +931,8 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int
                  "holdout_rise": cal.holdout_cost_after / cost_hold - 1.0
                  if holdout and unseen else 0.0}
         tried.append(entry)
+        if unseen:
+            path.unseen.add(c.name)
     # the holdout's verdict first: an effect judged in-sample (the holdout is blind
     # to it) wins only a round in which no effect the holdout sees qualifies
     for t_ in sorted(tried, key=lambda t_: (t_["blind"], -t_["gain"])):

@@ -59,7 +59,10 @@ def text(d: Diagnosis) -> str:
                 why += f" (at its {edge[0]} bound: it may stand in for another effect)"
             how = "AIC gain on the fit logs (the holdout is blind to it)" if f.get("blind") \
                 else "holdout gain" if d.before_holdout else "AIC gain"
-            if f.get("batch", 1) > 1:
+            if f.get("deferred"):
+                why += (f" (batch {f['batch']}, fitted last: the holdout logs cannot see "
+                        "it, so it may win only a round nothing they see wins)")
+            elif f.get("batch", 1) > 1:
                 why += (f" (batch {f['batch']}: evidence {f['evidence']:.3f}, "
                         f"{r.spread.get(f['name'], 0.0):.3f} without the log that shows it best)")
             out.append(f"  fitted {f['name']:30s} {vals}; {how} {100 * f['gain']:+.1f} %"

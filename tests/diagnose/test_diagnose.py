@@ -297,12 +297,20 @@ def test_a_declared_cushion_has_its_throttle_refitted(tmp_path):
     """The circuit declares the cushions' length (30 mm, as a datasheet would)
     with a guessed throttle of 6 mm^2; the machine's is 2 mm^2: the throttle is
     refitted, the length kept (judged on the fit log: the holdout stays
-    mid-stroke)."""
+    mid-stroke). The holdout's piston never comes within the declared cushion's
+    30 mm, so the throttle cannot change its replay: it is fitted last in its
+    round, after the candidates the holdout sees have all failed."""
     fit, hold = cushioned_logs(tmp_path)
     c = hydrasim.load_circuit(CIRCUIT)
     c.component("cyl").values.update(cushion_area=6e-6, cushion_length=0.03)
     d = diagnose(c, [fit], [hold], workers=2)
     assert d.accepted and d.accepted[0] == "cushion_throttle(cyl)", [r.fitted for r in d.rounds]
+    first = d.rounds[0].fitted
+    won = next(f for f in first if f["name"] == "cushion_throttle(cyl)")
+    assert won["deferred"] and won["blind"]
+    assert all(f["batch"] < won["batch"] for f in first if not f.get("deferred"))
+    assert all(f["batch"] == won["batch"] for f in first if f.get("deferred"))
+    assert any(f["batch"] == 1 for f in first)
     assert d.effects[0].off == [6e-6]
     k = len(d.params) - len(d.effects[0].params)
     assert d.values[k] == pytest.approx(2e-6, rel=0.15)
@@ -544,7 +552,7 @@ def _scripted_rounds(script, calls):
         rnd = Round(1.0, [(t["name"], 0.5) for t in tried],
                     [{k: v for k, v in t.items() if k not in ("cal", "cand")} for t in tried],
                     best[0].name if best else None, {}, {})
-        return rnd, best, tried
+        return rnd, best, tried, []           # nothing deferred to a last batch
     return fake
 
 
