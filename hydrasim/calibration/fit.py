@@ -193,9 +193,6 @@ class Calibration:
     n_effective: float = 0.0
     wall: float = 0.0
     runs: int = 0
-    # the fit stopped after its coarse stage (``abandon`` said so): the values are
-    # the coarse stage's, its cost and intervals those of the averaged residuals
-    abandoned: bool = False
 
     def table(self) -> str:
         rows = [f"{'parameter':32s} {'start':>12s} {'fitted':>12s} {'95 % interval':>27s}  unit"]
@@ -463,8 +460,7 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
               coarse: float = 0.0, ftol: float | None = None,
               coarse_rtol: float | None = None, report_start: bool = True,
               pool: SimPool | None = None,
-              progress: Callable[[str], None] | None = None,
-              abandon: Callable[[np.ndarray], bool] | None = None) -> Calibration:
+              progress: Callable[[str], None] | None = None) -> Calibration:
     """Fit ``params`` of ``circuit`` to ``logs`` (see module docstring).
 
     ``rtol``: IDA tolerance of the runs (default: the circuit's, tightened
@@ -488,25 +484,21 @@ def calibrate(circuit: Circuit, logs: list[Log], params: list[FitParam],
     logs and the holdout logs, to run in (diagnose shares one between the
     fits it runs at once); without one, ``workers`` > 1 (default: one per
     core) starts one for this fit. ``progress``: called with a line of text
-    at the start and as each start's stages end. ``abandon``: called with the
-    values [SI] a start's coarse stage ends at; True stops that start there
-    (no fine stage: :attr:`Calibration.abandoned`; diagnose gives up a
-    candidate whose coarse fit already loses far on the holdout)."""
+    at the start and as each start's stages end."""
     own = None
     if pool is None and (workers or os.cpu_count() or 1) > 1:
         pool = own = SimPool(circuit, list(logs) + list(holdout or []), solver, workers)
     try:
         return _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed,
                           rtol, holdout, coarse, ftol, coarse_rtol, report_start, pool,
-                          progress or (lambda line: None), abandon)
+                          progress or (lambda line: None))
     finally:
         if own is not None:
             own.shutdown()
 
 
 def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, rtol,
-               holdout, coarse, ftol, coarse_rtol, report_start, pool, say,
-               abandon=None) -> Calibration:
+               holdout, coarse, ftol, coarse_rtol, report_start, pool, say) -> Calibration:
     t0 = time.perf_counter()
     refs = [p.refs for p in params]
     if rtol is None:
@@ -538,17 +530,14 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
                  for _ in u_starts[1:]]
         outs = pool.threads(
             lambda ksu: _two_stage(ksu[1], params, ksu[2], max_nfev, coarse, ftol, coarse_rtol,
-                                   say, f"start {ksu[0]} of {len(u_starts)}", abandon),
+                                   say, f"start {ksu[0]} of {len(u_starts)}"),
             [(k + 1, s_, u) for k, (s_, u) in enumerate(zip(sets, u_starts))])
     else:
         outs = [_two_stage(rs, params, u, max_nfev, coarse, ftol, coarse_rtol, say,
-                           f"start {k + 1} of {len(u_starts)}", abandon)
+                           f"start {k + 1} of {len(u_starts)}")
                 for k, u in enumerate(u_starts)]
-    # an abandoned start's cost is the averaged residuals': it competes only
-    # with other abandoned ones
-    finished = [k for k, o in enumerate(outs) if not o[4]] or list(range(len(outs)))
-    best = min(finished, key=lambda k: outs[k][1])
-    u, cost, jac, res, gave_up = outs[best]
+    best = min(range(len(outs)), key=lambda k: outs[k][1])
+    u, cost, jac, res = outs[best]
     x = np.array([p.from_u(ui) for p, ui in zip(params, u)])
     # uncertainty from the Jacobian in scaled coordinates, mapped to physical units
     m, n = jac.shape
@@ -575,7 +564,7 @@ def _calibrate(circuit, logs, params, channels, starts, max_nfev, solver, seed, 
     cost0 = float(0.5 * np.sum(r0 ** 2)) if r0 is not None else math.nan
     return Calibration(params, x, std, ci, corr, cost0, cost, starts_out,
                        before, after, hold_before, hold_after, hc_before, hc_after, m, m_eff,
-                       time.perf_counter() - t0, runs, gave_up)
+                       time.perf_counter() - t0, runs)
 
 
 #: the coarse stage: finite-difference step, cost-decrease stop (it only has to
@@ -584,31 +573,23 @@ COARSE_H, COARSE_FTOL = 1e-2, 1e-4
 
 
 def _two_stage(rs, params, u, max_nfev, coarse, ftol=None, coarse_rtol=None,
-               say=lambda line: None, label: str = "the start", abandon=None):
+               say=lambda line: None, label: str = "the start"):
     """The coarse stage (averaged residuals, at ``coarse_rtol``, Broyden
     updates: the excavator's friction fits converged linearly, each
     Gauss-Newton step with the local slope covering half of the remaining
     way, 33 iterations for one parameter), then the fine one (full
-    residuals, finite-difference Jacobians at the fit's rtol), unless
-    ``abandon`` says no at the coarse stage's end. ``say`` gets a line as
-    each stage ends, naming the start by ``label``. Returns (u, cost,
-    Jacobian, residual, abandoned)."""
+    residuals, finite-difference Jacobians at the fit's rtol). ``say`` gets
+    a line as each stage ends, naming the start by ``label``."""
     t0 = time.perf_counter()
     fine_rtol = rs.replays[0].rtol
     if coarse > 0:
-        out = _solve(rs, params, u, max_nfev, coarse, max(ftol or FTOL, COARSE_FTOL),
-                     h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)
-        u, c = out[:2]
+        u, c = _solve(rs, params, u, max_nfev, coarse, max(ftol or FTOL, COARSE_FTOL),
+                      h=COARSE_H, secant=True, rtol=coarse_rtol or fine_rtol)[:2]
         say(f"{label}: coarse stage (residuals averaged over {coarse:g} s) ends at "
             f"cost {c:.5g}, {time.perf_counter() - t0:.0f} s")
-        if abandon is not None and abandon(np.array([p.from_u(ui)
-                                                     for p, ui in zip(params, u)])):
-            rs.set_rtol(fine_rtol)          # the metrics at the fit's tolerance
-            say(f"{label}: abandoned after the coarse stage")
-            return (*out[:4], True)
     out = _solve(rs, params, u, max_nfev, ftol=ftol, rtol=fine_rtol)
     say(f"{label}: ends at cost {out[1]:.5g}, {time.perf_counter() - t0:.0f} s")
-    return (*out[:4], False)
+    return out
 
 
 def _uncertainty(J, r):

@@ -294,31 +294,13 @@ def _scan_start(circuit, logs, ps, channels, rtol, coarse, pool=None) -> list[Fi
     return ps[:-1] + [replace(cand, nominal=best[1])]
 
 
-#: a candidate whose coarse fit already raises the holdout cost by more than
-#: this share is given up before its fine stage: the coarse and fine holdout
-#: gains of one fit were measured to differ by up to 10 points, a loss of 50 %
-#: cannot come back to a gain (on the excavator the bucket's viscous friction
-#: lost 1140-2270 %, the boom's Coulomb friction 154 %)
-ABANDON_LOSS = 0.5
-
-
-def _fit(circuit, logs, ps, channels, rtol, holdout, coarse, pool, scan_rtol,
-         cost_hold=math.nan):
-    """One candidate's fit (from its scan if ``scan_rtol``), its runs in
-    ``pool``; given up after the coarse stage where that already raises the
-    holdout cost (``cost_hold`` before) by more than :data:`ABANDON_LOSS`."""
+def _fit(circuit, logs, ps, channels, rtol, holdout, coarse, pool, scan_rtol):
+    """One candidate's fit (from its scan if ``scan_rtol``), its runs in ``pool``."""
     t0 = time.perf_counter()
     if scan_rtol is not None:
         ps = _scan_start(circuit, logs, ps, channels, scan_rtol, coarse, pool)
-    hold = ReplaySet(circuit, holdout, [p.refs for p in ps], channels, None, rtol, pool) \
-        if holdout and math.isfinite(cost_hold) else None
-
-    def loses_far(x) -> bool:
-        r = hold.residual(x)
-        return r is None or _cost(r) > (1.0 + ABANDON_LOSS) * cost_hold
     cal = calibrate(circuit, logs, ps, channels=channels, rtol=rtol, holdout=holdout,
-                    coarse=coarse, report_start=False, pool=pool,
-                    abandon=loses_far if hold is not None else None)
+                    coarse=coarse, report_start=False, pool=pool)
     cal.wall = time.perf_counter() - t0          # the scan included
     return cal
 
@@ -924,7 +906,7 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int
     fit_jobs = [(circuit, fit_logs,
                  params + [_with_nominal(p, v) for p, v in zip(c.params, c.probe)],
                  channels, rtol, holdout, coarse, pool,
-                 probe_rtol if _scanned_start(c) else None, cost_hold)
+                 probe_rtol if _scanned_start(c) else None)
                 for c, _ in chosen]
     if pool.parallel and len(chosen) > 1:
         cals = pool.threads(lambda j: _fit(*j), fit_jobs)
@@ -935,8 +917,7 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int
         k = len(c.params)
         new_vals = cal.values[-k:]
         new_ci = cal.ci95[-k:]
-        significant = not cal.abandoned and \
-            all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
+        significant = all(not (a <= off <= b) for (a, b), off in zip(new_ci, c.off))
         gain = 1.0 - cal.holdout_cost_after / cost_hold if holdout and not unseen else \
             _aic_gain(cost_fit, cal, k)
         entry = {"name": c.name, "evidence": score, "values": new_vals.tolist(),
@@ -945,7 +926,6 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int
                  "fit_cost": cal.cost, "holdout_cost": cal.holdout_cost_after,
                  "gain": gain, "significant": significant, "wall": cal.wall,
                  "blind": unseen, "cal": cal, "cand": c, "batch": batch,
-                 "abandoned": cal.abandoned,
                  # what the joint refit does to the holdout through the shared
                  # parameters (a blind effect itself changes nothing there)
                  "holdout_rise": cal.holdout_cost_after / cost_hold - 1.0
@@ -971,8 +951,6 @@ def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int
             "holdout gain" if holdout else "AIC gain"
         rise = f" (its refit raises the holdout cost {t_['holdout_rise']:+.1%})" \
             if t_["holdout_rise"] > min_gain else ""
-        if t_["abandoned"]:
-            rise += " (given up after its coarse stage)"
         ctx.say(f"  {t_['name']}: {how} {t_['gain']:+.1%}{rise}, {verdict}")
     ctx.say(f"  ({time.perf_counter() - t_fits:.0f} s for the fits)")
     return best

@@ -7,7 +7,7 @@ import os
 import textwrap
 
 from hydrasim.calibration.fit import ReplaySet
-from hydrasim.diagnose.loop import ABANDON_LOSS, Diagnosis
+from hydrasim.diagnose.loop import Diagnosis
 
 
 def oil_column_text(d: Diagnosis) -> list[str]:
@@ -51,9 +51,7 @@ def text(d: Diagnosis) -> str:
                 "interval cannot yet tell from 'off')" if f.get("pending")
                 else "not added this round (another gains more)" if f.get("kept")
                 else "rejected")
-            why = " (given up after its coarse stage: it already lost more than " \
-                f"{100 * ABANDON_LOSS:.0f} % there)" if f.get("abandoned") else \
-                "" if f["significant"] else " (interval includes 'off')"
+            why = "" if f["significant"] else " (interval includes 'off')"
             if f.get("holdout_rise", 0.0) > d.min_gain:
                 why += f" (its refit raises the holdout cost {100 * f['holdout_rise']:+.1f} %)"
             edge = [side for side in f.get("at_bound", []) if side]

@@ -173,29 +173,3 @@ def test_a_fitted_command_delay_is_written_into_the_channels_on_the_command_line
     drive, _, _ = channel_map(hydrasim.load_circuit(out))
     assert drive["cmd"].source == "cmd"
     assert drive["cmd"].delay == pytest.approx(0.04, rel=0.02)      # from 35 ms to the truth
-
-
-def test_a_fit_abandoned_after_its_coarse_stage_stops_there(logs):
-    """``abandon`` sees the values the coarse stage ends at; True ends the
-    fit there (no fine stage, fewer runs), the values those it saw, the
-    metrics at them; False changes nothing."""
-    c = hydrasim.load_circuit(CIRCUIT)
-    params = fit_params(c, {"cyl.coulomb_friction": None, "cyl.viscous_friction": None})
-    seen = []
-
-    def give_up(x):
-        seen.append(np.array(x))
-        return True
-    quit_ = calibrate(c, logs, params, workers=1, coarse=0.2, abandon=give_up)
-    full = calibrate(c, logs, params, workers=1, coarse=0.2, abandon=lambda x: False)
-    plain = calibrate(c, logs, params, workers=1, coarse=0.2)
-    assert quit_.abandoned and not full.abandoned and not plain.abandoned
-    assert len(seen) == 1 and np.array_equal(quit_.values, seen[0])
-    assert quit_.runs < full.runs
-    assert np.array_equal(full.values, plain.values) and full.cost == plain.cost
-    # its metrics are the replay at its values, at the fit's tolerance
-    rp = Replay(c, logs[0], [p.ref for p in params], rtol=1e-7)
-    sim = rp.run(list(quit_.values))
-    m = quit_.metrics_after[0]
-    meas = rp.measured[m.channel]
-    assert m.max_error == pytest.approx(float(np.max(np.abs(sim[m.channel] - meas))), rel=1e-3)
