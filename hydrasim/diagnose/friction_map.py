@@ -44,15 +44,15 @@ laws into the circuit (``OilColumn.changes``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from hydrasim.circuit import Circuit
+from hydrasim.components.linkages import JOINTS
 from hydrasim.fielddata import Log
 
-JOINTS = ("boom", "arm", "bucket")
 V_MIN = 5e-3           # [m/s] slower samples are the ring-down's, not sliding
 END_MARGIN = 0.05      # [m] beyond the cushion, off each end of the stroke
 MIN_SAMPLES = 100      # moving samples a cylinder needs for its map
@@ -97,11 +97,8 @@ class Motion:
 
     def force(self, v) -> np.ndarray:
         """The fitted friction [N] per cylinder at speeds v [m/s] (without e)."""
-        v = np.asarray(v, float)
-        f = self.viscous * v
-        vs = self.stribeck_velocity if self.pinned else 1.0
-        return f + (self.coulomb + (self.static - self.coulomb) * np.exp(-(v / vs) ** 2)) \
-            * np.tanh(v / self.smoothing)
+        return _law(np.asarray(v, float), 0.0, self.viscous, self.coulomb, self.static,
+                    self.stribeck_velocity if self.pinned else 1.0, self.smoothing)
 
 
 @dataclass
@@ -134,21 +131,10 @@ class FrictionMap:
         return "\n".join(out)
 
 
-def _joints(circuit: Circuit):
-    """(linkage component, {joint: cylinder names on its port}) or None."""
-    from hydrasim.components.linkages import ExcavatorLinkage
-    links = [c for c in circuit.components.values() if isinstance(c, ExcavatorLinkage)]
-    if len(links) != 1:
-        return None
-    att = links[0]
-    on = {}
-    for node in circuit.physical_nodes():
-        members = dict(node.members)
-        for j in JOINTS:
-            if members.get(att.name) == f"{j}_cyl":
-                on[j] = [c for c, _ in node.members if c != att.name
-                         and hasattr(circuit.component(c), "areas")]
-    return att, on
+def _law(v, e, b, f_c, f_s, v_s, v_eps):
+    """The map's model at speeds v: the load offset e plus the cylinder's law
+    (:func:`~hydrasim.components.cylinders.friction_force`, over arrays)."""
+    return e + b * v + (f_c + (f_s - f_c) * np.exp(-(v / v_s) ** 2)) * np.tanh(v / v_eps)
 
 
 def measure(circuit: Circuit, logs: list[Log], actuators, lag: float = 0.0,
@@ -159,19 +145,16 @@ def measure(circuit: Circuit, logs: list[Log], actuators, lag: float = 0.0,
     ``lag`` [s]: the pressure readings' lag (taken off by reading the
     pressures that much later); ``pins``: per actuator the ring-down's
     ``(F_s [N], v_eps [m/s])``."""
+    from hydrasim.components.linkages import ExcavatorLinkage
     from hydrasim.soil.dig import SPEED_WINDOW, _derivatives, joint_rates
     fm = FrictionMap()
-    found = _joints(circuit)
-    if found is None:
+    links = [c for c in circuit.components.values() if isinstance(c, ExcavatorLinkage)]
+    if len(links) != 1:
         fm.notes.append("no excavator linkage: the motion's need is not known")
         return fm
-    att, on = found
-    lk = att.linkage
-    by_joint = {}
-    for a in actuators:
-        for j, names in on.items():
-            if a.cylinders and set(a.cylinders) == set(names):
-                by_joint[j] = a
+    lk = links[0].linkage
+    # the actuators whose position a linkage's cylinder length reads
+    by_joint = {a.joint: a for a in actuators if a.joint is not None}
     samples = {j: ([], []) for j in by_joint}
     for log in logs:
         cols = [f"{j}.angle" for j in JOINTS]
@@ -219,21 +202,19 @@ def measure(circuit: Circuit, logs: list[Log], actuators, lag: float = 0.0,
 
 def _fit(name, joint, v, f, pin, declared_smoothing) -> Motion:
     """The robust fit of one cylinder's map (module docstring)."""
+    # the fitted parameters p: (e, b, F_c, v_s) pinned, (e, b, F_c) with F_s = F_c
     if pin is not None:
         f_s, v_eps = pin
 
-        def model(p):
-            e, b, f_c, v_s = p
-            return e + b * v + (f_c + (f_s - f_c) * np.exp(-(v / v_s) ** 2)) \
-                * np.tanh(v / v_eps)
+        def model(p, v=v):
+            return _law(v, p[0], p[1], p[2], f_s, p[3], v_eps)
         starts = [[0.0, 1e4, 0.5 * f_s, vs] for vs in V_S_STARTS]
         bounds = ([-np.inf, 0.0, 0.0, 5e-3], [np.inf, np.inf, np.inf, 1.0])
     else:
         v_eps = declared_smoothing
 
-        def model(p):
-            e, b, f_c = p
-            return e + b * v + f_c * np.tanh(v / v_eps)
+        def model(p, v=v):
+            return _law(v, p[0], p[1], p[2], p[2], 1.0, v_eps)
         starts = [[0.0, 1e4, 5e3]]
         bounds = ([-np.inf, 0.0, 0.0], [np.inf, np.inf, np.inf])
     # the robust loss's scale: the spread of a plain least-squares fit's residual
@@ -260,17 +241,14 @@ def _fit(name, joint, v, f, pin, declared_smoothing) -> Motion:
     else:
         m = Motion(name, joint, len(v), float(p[0]), float(p[1]), float(p[2]), math.nan,
                    float(p[2]), float(v_eps), False, rms, ses)
-    # the friction at V_TOLD: its gradient in the fitted parameters by differences
+    # the standard error of the friction at V_TOLD (the offset e is no friction:
+    # its gradient is left 0), by differences in the fitted parameters
+    at = np.array([V_TOLD])
     grad = np.zeros(len(p))
-    for i in range(len(p)):
+    for i in range(1, len(p)):
         h = 1e-6 * max(abs(p[i]), 1e-3 if i == 3 else 1.0)
-        q = replace(m, **{_FIELD[i]: getattr(m, _FIELD[i]) + h})
-        if not m.pinned and i == 2:
-            q = replace(q, static=q.coulomb)
-        grad[i] = (float(q.force(V_TOLD)) - float(m.force(V_TOLD))) / h
+        step = np.array(p, float)
+        step[i] += h
+        grad[i] = float(model(step, at)[0] - model(p, at)[0]) / h
     m.force_se = float(math.sqrt(max(grad @ cov @ grad, 0.0)))
     return m
-
-
-#: the Motion field of each fitted parameter, in the fit's order
-_FIELD = ("offset", "viscous", "coulomb", "stribeck_velocity")

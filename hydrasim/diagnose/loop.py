@@ -732,9 +732,7 @@ def _round(ctx: _Context, path: _Path):
             sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                 for g in grid]
             continue
-        fitted = any(r in current for p in c.params for r in p.refs)
-        act = [k for k, lg in enumerate(fit_logs)
-               if _acts_on(c, lg, None if fitted else bases[k][0], circuit)]
+        act = _acting(c, fit_logs, bases, current, circuit)
         if not act:
             continue                  # acts on none of the logs: evidence 0
         gs = groups(params + c.params)
@@ -831,8 +829,7 @@ def _round(ctx: _Context, path: _Path):
         batch += 1
         ctx.say(f"round {k_round}, batch {batch} (every candidate so far failed): fitting "
                 + ", ".join(c.name for c, _ in chosen))
-    rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], [
-        {k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried],
+    rounds_entry = Round(cost_fit, [(c.name, s) for c, s in evidence], _entries(tried),
         best[0].name if best else None, sigs, lags, t_fits - t_round,
         time.perf_counter() - t_fits, len(jobs), stops, spread=spread)
     return rounds_entry, best, tried, deferred
@@ -857,12 +854,18 @@ def _unseen(ctx: _Context, path: _Path, cands: list[Candidate]) -> set:
     bases = _base_runs(ctx.circuit, ctx.holdout, path.params, path.values, ctx.channels,
                        ctx.probe_rtol)
     ctx.local_runs += len(ctx.holdout)
-    for c in cands:
-        fitted = any(r in current for p in c.params for r in p.refs)
-        if not any(_acts_on(c, lg, None if fitted else bases[k][0], ctx.circuit)
-                   for k, lg in enumerate(ctx.holdout)):
-            out.add(c.name)
-    return out
+    return out | {c.name for c in cands
+                  if not _acting(c, ctx.holdout, bases, current, ctx.circuit)}
+
+
+def _acting(c: Candidate, logs, bases, current: set, circuit: Circuit) -> list[int]:
+    """The indices of ``logs`` whose replay candidate c can change
+    (:func:`_acts_on`, with each log's base run in ``bases``; a candidate
+    refitting what the model already fits (in ``current``) is not judged by
+    the base run, which it moves)."""
+    fitted = any(r in current for p in c.params for r in p.refs)
+    return [k for k, lg in enumerate(logs)
+            if _acts_on(c, lg, None if fitted else bases[k][0], circuit)]
 
 
 def _deferred_batch(ctx: _Context, path: _Path, rnd: Round, tried: list[dict], deferred):
@@ -880,10 +883,16 @@ def _deferred_batch(ctx: _Context, path: _Path, rnd: Round, tried: list[dict], d
     best = _fit_batch(ctx, path, deferred, tried, batch)
     for t_ in tried[n0:]:
         t_["deferred"] = True
-    rnd.fitted = [{k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried]
+    rnd.fitted = _entries(tried)
     rnd.accepted = best[0].name if best else None
     rnd.wall_fits += time.perf_counter() - t0
     return best
+
+
+def _entries(tried: list[dict]) -> list[dict]:
+    """A round's fitted entries as the report keeps them (without the fit and
+    the candidate objects)."""
+    return [{k: v for k, v in t_.items() if k not in ("cal", "cand")} for t_ in tried]
 
 
 def _fit_batch(ctx: _Context, path: _Path, chosen, tried: list[dict], batch: int = 1):

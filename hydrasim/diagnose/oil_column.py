@@ -84,6 +84,7 @@ class Actuator:
     position: str
     position_offset: float          # x = column - offset [m]
     command: str | None
+    joint: str | None = None        # the linkage joint whose cylinder length is `position`
 
     @property
     def n(self) -> int:
@@ -387,7 +388,7 @@ def actuators(circuit: Circuit) -> tuple[list[Actuator], list[str]]:
             sum(comps[n]["dead_volume_A"] for n in names),
             sum(comps[n]["dead_volume_B"] for n in names),
             side["cap"][0], side["rod"][0], side["cap"][1], side["rod"][1],
-            p_cap, p_rod, pos[0], pos[1], cmd))
+            p_cap, p_rod, pos[0], pos[1], cmd, pos[2]))
         if cmd is None:
             notes.append(f"{names[0]}: no logged command drives a valve on its ports "
                          "(held windows need the command)")
@@ -395,10 +396,11 @@ def actuators(circuit: Circuit) -> tuple[list[Actuator], list[str]]:
 
 
 def _position(circuit, names, by_trace, node_of, nodes):
-    """(log column, offset) whose value minus offset is the piston position."""
+    """(log column, offset, linkage joint or None) whose value minus offset is
+    the piston position (the joint: a linkage's cylinder length reads it)."""
     for n in names:
         if f"{n}.x" in by_trace:
-            return by_trace[f"{n}.x"], 0.0
+            return by_trace[f"{n}.x"], 0.0, None
     from hydrasim.components.linkages import JOINTS
     for n in names:
         i = node_of.get((n, "rod"))
@@ -410,7 +412,7 @@ def _position(circuit, names, by_trace, node_of, nodes):
                 j = JOINTS.index(port[:-4])
                 trace = f"{comp}.{port}_length"
                 if trace in by_trace:
-                    return by_trace[trace], float(obj.linkage.G[35 + j])
+                    return by_trace[trace], float(obj.linkage.G[35 + j]), JOINTS[j]
     return None
 
 

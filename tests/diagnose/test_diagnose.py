@@ -531,7 +531,7 @@ def _scripted_rounds(script, calls):
     far to [(candidate, value, holdout cost)] fitted that round (the first
     the best); every one qualifies. Records each call's accepted names."""
     from types import SimpleNamespace
-    from hydrasim.diagnose.loop import Round
+    from hydrasim.diagnose.loop import Round, _entries
 
     def fake(ctx, path):
         done = tuple(c.name for c in path.accepted)
@@ -550,7 +550,7 @@ def _scripted_rounds(script, calls):
         best = (lib[tried[0]["name"]], tried[0]) if tried else None
         path.runners_up = {t["name"] for t in tried[1:]}
         rnd = Round(1.0, [(t["name"], 0.5) for t in tried],
-                    [{k: v for k, v in t.items() if k not in ("cal", "cand")} for t in tried],
+                    _entries(tried),
                     best[0].name if best else None, {}, {})
         return rnd, best, tried, []           # nothing deferred to a last batch
     return fake

@@ -53,6 +53,7 @@ def test_the_models_own_friction_is_read_back_from_its_replays():
     for name, (f_c, b) in TRUTH.items():
         m = fm.motions[name]
         assert not m.pinned and m.smoothing == 2e-3 and m.told
+        assert m.joint == name.split("_")[0]
         assert m.coulomb == pytest.approx(f_c, rel=0.15), (name, fm.text())
         assert m.viscous == pytest.approx(b, rel=0.15), (name, fm.text())
         assert abs(m.offset) < 0.1 * f_c, (name, fm.text())
@@ -73,6 +74,12 @@ def test_a_ring_down_pins_the_friction_near_rest_and_the_map_fits_the_sliding():
     fm = FM.measure(c, logs, acts, pins={"boom_cyl": (17000.0, 0.02)})
     m = fm.motions["boom_cyl"]
     assert m.pinned and m.static == 17000.0
+    # the map's law is the cylinder's own (its kernel's function, point by point)
+    from hydrasim.components.cylinders import friction_force
+    speeds = [-0.3, -0.04, -0.005, 0.001, 0.02, 0.1, 0.25]
+    assert np.allclose(m.force(speeds), [friction_force(
+        v, m.viscous, m.coulomb, m.static, m.stribeck_velocity, m.smoothing) for v in speeds],
+        rtol=1e-12, atol=1e-9)
     assert m.coulomb == pytest.approx(4000.0, rel=0.15), fm.text()
     assert m.stribeck_velocity == pytest.approx(0.04, rel=0.15), fm.text()
     assert m.viscous < 2000.0, fm.text()         # none declared: a few hundred N s/m at most
