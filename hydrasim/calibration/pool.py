@@ -6,8 +6,8 @@ that circuit and those logs in every worker (sent once, when the pool
 starts); a job names a log, the parameters set (:class:`ParamRef` s, tied
 ones repeated), their values, the compared channels and the IDA tolerance,
 and returns the simulated channels on the log's time base. Each worker keeps
-the :class:`Replay` s it built (the circuit driven by the log, assembled
-once) for the next jobs on the same log and parameters.
+the :class:`Replay` it built for a log (the circuit driven by the log,
+assembled once) for the next jobs on that log, whatever their parameters.
 
 One log per job, not one parameter vector per job: a fit's residual needs
 every log, its Jacobian every log at every column, and several fits run at
@@ -34,26 +34,33 @@ from collections import OrderedDict
 from concurrent.futures import (FIRST_EXCEPTION, Future, ProcessPoolExecutor,
                                 ThreadPoolExecutor, wait)
 
-from hydrasim.calibration.replay import ParamRef, Replay
+from hydrasim.calibration.replay import ParamRef, Replay, read_sensors
 from hydrasim.circuit import Circuit
+from hydrasim.compare import channel_map
 from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import Log
 
-#: Replays a worker keeps (a replay is a copy of the circuit and its assembled
-#: model, about 35 ms to build against 0.3-1 s a run): enough for the fits of a
-#: diagnose round (four fits, their scans and holdout logs); the evidence's
-#: probes (some 90 parameter sets a round) are built again, as before the pool
-KEEP = 48
+#: Replays a worker keeps, one per log and set of compared channels (a replay
+#: is a copy of the circuit and its assembled model, about 30 ms to build
+#: against 60-180 ms a run on the 20 t excavator): every job on that log takes
+#: it, set back to as built for the job's parameters (:meth:`Replay.retarget`).
+#: Kept per parameter set instead (48 of them), the free-air benchmark's
+#: diagnosis built 522 replays for its 1,979 jobs (each probe names other
+#: parameters), 8 % of the workers' time; now 16
+KEEP = 16
 
 #: finished (or running) jobs a pool remembers, to hand back when the same job
-#: is asked for again (a result is some 150 kB: 14 channels of a 15 s log; 1024
-#: of them about 150 MB). The free-air benchmark's diagnosis asks for a job
-#: again up to 573 new jobs after it first ran (measured): every such repeat is
-#: found, so its count of simulations does not depend on how the fit threads
-#: interleave (with 256 it moved by a few between identical runs, 1,865-1,873,
-#: as the threads' order decided which old jobs were still remembered; now
-#: 1,835 every time)
-REMEMBER = 1024
+#: is asked for again (a result is some 180 kB: 14 channels of a 15 s log; 2048
+#: of them about 370 MB). The free-air benchmark's diagnosis asks for a job
+#: again up to 1,134 new jobs after it first ran (measured): its last batch
+#: refits the bucket's cushions, fitted in round 1, and as the effect accepted
+#: in between is a reading's gain (not simulated), their runs are round 1's.
+#: Every such repeat is found, so the count of simulations does not depend on
+#: how the fit threads interleave (1,150 every time; with 1024 remembered it
+#: moved between 1,150 and 1,176, as the threads' order decided which old
+#: jobs were still remembered). Peak memory of the diagnosing process:
+#: 1.05 GB
+REMEMBER = 2048
 
 
 class _Runner:
@@ -65,9 +72,10 @@ class _Runner:
         self.lock = threading.Lock()
 
     def run(self, job):
-        """("ok", {column: simulated}) or ("error", message) of one job."""
+        """("ok", {column: simulated, before its sensor}) or ("error",
+        message) of one job (its parameters the circuit's, no sensor's)."""
         log_id, refs, channels, values, rtol = job
-        key = (log_id, refs, channels)
+        key = (log_id, channels)
         with self.lock:
             try:
                 rp = self.replays.get(key)
@@ -77,9 +85,11 @@ class _Runner:
                     self.replays[key] = rp
                     while len(self.replays) > KEEP:
                         self.replays.popitem(last=False)
+                else:
+                    rp.retarget(list(refs))        # as a new build would be
                 self.replays.move_to_end(key)
                 rp.rtol = rtol
-                out = rp.run(list(values), memo=False)
+                out = rp.simulate(list(values), keep=False)
                 rp.last_result = None         # every trace of the run: not kept
                 return "ok", out
             except HydrasimError as exc:
@@ -87,6 +97,24 @@ class _Runner:
 
 
 _RUNNER: _Runner | None = None          # the runner of a worker process
+
+
+def _read(job: Future, t, sensor: dict[str, dict]) -> Future:
+    """A future of ``job``'s channels read through ``sensor`` (:func:`read_sensors`)."""
+    out = Future()
+
+    def done(f: Future):
+        try:
+            if f.cancelled():
+                out.cancel()
+                return
+            status, sim = f.result()
+            out.set_result((status, read_sensors(t, sim, sensor) if status == "ok" else sim))
+        except BaseException as exc:        # a broken pool, or the reading: not swallowed
+            if not out.done():
+                out.set_exception(exc)
+    job.add_done_callback(done)
+    return out
 
 
 def _init_worker(circuit, logs, solver):
@@ -112,6 +140,8 @@ class SimPool:
         self._jobs: OrderedDict = OrderedDict()     # job -> its future (REMEMBER)
         self._jobs_lock = threading.Lock()
         self.runs = 0                               # jobs run (simulations)
+        self._t = [lg.t - lg.t[0] for lg in self.logs]      # a replay's time base
+        self._lags = {c.column: c.lag for c in channel_map(circuit)[1]}
         self.repeats = 0                            # jobs handed back, not run again
         if self.workers > 1:
             self._ex = ProcessPoolExecutor(self.workers, initializer=_init_worker,
@@ -134,25 +164,48 @@ class SimPool:
     def submit(self, log: Log, refs: list[ParamRef], channels: list[str] | None,
                values, rtol: float | None) -> Future:
         """One replay of ``log`` with ``refs`` set to ``values`` (one value per
-        ref); the future's result is ("ok", channels) or ("error", message)."""
-        job = (self.index(log), tuple(refs), tuple(channels) if channels else None,
-               tuple(float(v) for v in values), rtol)
+        ref); the future's result is ("ok", channels) or ("error", message).
+        A sensor's lag, offset or gain (``channel:`` refs) acts on the
+        simulated reading only: the job that runs sets the circuit's
+        parameters alone, and its channels are read through the sensors here
+        (:func:`read_sensors`), so jobs that differ only there share one run
+        (a declared sensor lag's refit probes ten lags a log and round)."""
+        k = self.index(log)
+        sensed = [(r, float(v)) for r, v in zip(refs, values) if r.owner.startswith("channel:")]
+        plant = [(r, float(v)) for r, v in zip(refs, values)
+                 if not r.owner.startswith("channel:")]
+        job = (k, tuple(r for r, _ in plant), tuple(channels) if channels else None,
+               tuple(v for _, v in plant), rtol)
+        return _read(self._job(job), self._t[k], self._sensors(sensed))
+
+    def _sensors(self, sensed) -> dict[str, dict]:
+        """Each compared column's sensor: its declared lag, then ``sensed``."""
+        out = {col: {"lag": lag, "offset": 0.0, "gain": 1.0} for col, lag in self._lags.items()}
+        for r, v in sensed:
+            out[r.owner.partition(":")[2]][r.name] = v
+        return out
+
+    def _job(self, job) -> Future:
+        """The future of one job of the workers, the remembered one if asked
+        before (looked up and sent under one lock: two fits' threads asking
+        for the same job at once get one run)."""
         with self._jobs_lock:
             f = self._jobs.get(job)
             if f is not None and not f.cancelled():
                 self._jobs.move_to_end(job)
                 self.repeats += 1
                 return f
-        if self._ex is not None:
-            f = self._ex.submit(_run_job, job)
-        else:
-            f = Future()
-            f.set_result(self._local.run(job))
-        with self._jobs_lock:
+            f = self._ex.submit(_run_job, job) if self._ex is not None else Future()
             self.runs += 1
             self._jobs[job] = f
             while len(self._jobs) > REMEMBER:
                 self._jobs.popitem(last=False)
+        if self._ex is None:            # this process: run now (other askers wait on f)
+            try:
+                f.set_result(self._local.run(job))
+            except BaseException as exc:
+                f.set_exception(exc)
+                raise
         return f
 
     def threads(self, fn, items: list) -> list:

@@ -128,7 +128,18 @@ _INITIAL = ("x_init", "v_init", "p_init", "p_A_init", "p_B_init", "volume_init")
 
 class Replay:
     """``circuit`` driven by ``log``; :meth:`run` simulates with given values
-    of ``params`` and returns the compared channels on the log's time base."""
+    of ``params`` and returns the compared channels on the log's time base.
+
+    A run never changes what the replay was built from: the first value set
+    on a component (or the fluid, or a driven source) replaces it in the
+    replay's circuit by a copy that takes the value, and the assembled
+    model's parameter arrays are kept as built. :meth:`retarget` puts all of
+    it back and takes another set of parameters: the replay is then the one
+    a new build would give, bit for bit, for the cost of re-packing what the
+    last run changed (a build copies the circuit and assembles it, about
+    30 ms on the 20 t excavator against 60-180 ms a run: a diagnosis's
+    probes each name other parameters, and a pool worker keeps one replay
+    per log for all of them)."""
 
     def __init__(self, circuit: Circuit, log: Log, params: list[ParamRef],
                  channels: list[str] | None = None, solver: str | None = None,
@@ -173,6 +184,51 @@ class Replay:
         self.model = assemble(self.circuit)
         self.runs = 0
         self._memo = OrderedDict()  # (rtol, values) -> (channels, result) of the last runs
+        # as built: the model and its fluid and parameter vectors, the drive's and
+        # the sensors' settings; the components a run replaced (their originals)
+        self._built = (self.model, self.model.arrays[0].copy(), self.model.arrays[8].copy(),
+                       dict(self.delay), dict(self.drive_gain),
+                       {k: dict(v) for k, v in self.sensor.items()})
+        self._originals: dict = {}        # component name (or "fluid") -> as built
+        self._raw = None                  # (key, channels, result) of the last simulation
+
+    def _own(self, owner: str):
+        """The replay's own copy of component ``owner`` (or of the fluid),
+        made the first time a run sets one of its values; the one it replaced
+        is kept for :meth:`retarget`."""
+        if owner == "fluid":
+            if "fluid" not in self._originals:
+                self._originals["fluid"] = self.circuit.fluid
+                self.circuit.fluid = copy.copy(self.circuit.fluid)
+            return self.circuit.fluid
+        node = self.circuit.graph.nodes[owner]
+        if owner not in self._originals:
+            comp = node["component"]
+            self._originals[owner] = comp
+            node["component"] = comp = copy.copy(comp)
+            comp.values = dict(comp.values)
+        return node["component"]
+
+    def retarget(self, params: list[ParamRef]) -> None:
+        """Back to the replay as built, now for ``params`` (their nominal
+        values read from the circuit as built): what a new ``Replay`` of the
+        same circuit, log and channels would be."""
+        model, fl, P, delay, gain, sensor = self._built
+        for owner, comp in self._originals.items():
+            if owner == "fluid":
+                self.circuit.fluid = comp
+            else:
+                self.circuit.graph.nodes[owner]["component"] = comp
+        self._originals.clear()
+        self.model = model
+        model.arrays[0][:] = fl
+        model.arrays[8][:] = P
+        self.delay, self.drive_gain = dict(delay), dict(gain)
+        self.sensor = {k: dict(v) for k, v in sensor.items()}
+        self.params = list(params)
+        self.nominal = np.array([p.get(self.circuit) for p in self.params])
+        self._memo.clear()
+        self._raw = None
 
     # ---- parameters into the assembled model -----------------------------------------
     def _apply(self, values) -> None:
@@ -191,6 +247,7 @@ class Replay:
             if p.owner.startswith("channel:"):
                 self.sensor[p.owner[8:]][p.name] = float(v)
                 continue
+            self._own(p.owner)
             p.set(self.circuit, v)
             touched.add(p.owner)
             reassemble |= p.name in _INITIAL
@@ -198,6 +255,7 @@ class Replay:
             comp = self.drive[col].source
             y = self.log.column(col)
             ok = ~np.isnan(y)
+            self._own(comp)
             self.circuit.graph.nodes[comp]["component"] = Table.from_arrays(
                 comp, self.t[ok] + self.delay[col], self.drive_gain[col] * y[ok])
             touched.add(comp)
@@ -254,7 +312,8 @@ class Replay:
             self._memo.popitem(last=False)
 
     def run(self, values=None, memo: bool = True) -> dict[str, np.ndarray]:
-        """Simulated channels {log column: array on the log's time base}.
+        """Simulated channels {log column: array on the log's time base}, read
+        through the sensors (:meth:`simulate`, then :meth:`read`).
         Values asked again within the last :data:`MEMO` runs are not
         simulated again (:meth:`recall`): a fit asks for the same point
         several times (the residual, then the Jacobian's base point after a
@@ -264,30 +323,62 @@ class Replay:
         worker's replay serves many fits: a value within 1e-8 of another
         fit's would get that run, and the result would hang on which jobs the
         worker happened to run before)."""
-        import hydrasim
         if values is not None and memo:
             hit = self.recall(values)
             if hit is not None:
                 return hit
+        out = self.read(self.simulate(values, keep=memo))
+        if values is not None and memo:
+            self.remember(values, out, self.last_result)
+        return out
+
+    def simulate(self, values=None, keep: bool = True) -> dict[str, np.ndarray]:
+        """The compared channels of a run at ``values`` as the circuit gives
+        them (each channel's declared sign, gain, offset and gauge reference),
+        before the sensors' lag, offset and gain (:meth:`read`). With
+        ``keep``, a run whose values differ from the last one's only in
+        sensor parameters (``channel:COLUMN.lag|offset|gain``) is not
+        simulated again: how a reading lags or is scaled does not change the
+        circuit's solution."""
+        import hydrasim
+        key = None
         if values is not None:
             self._apply(values)
+            key = (self.rtol, tuple(float(v) for p, v in zip(self.params, values)
+                                    if not p.owner.startswith("channel:")))
+        if key is not None and self._raw is not None and self._raw[0] == key:
+            self.last_result = self._raw[2]
+            return self._raw[1]
         self.runs += 1
         result = hydrasim.simulate(self.model, t_end=float(self.t[-1]), output_step=self.log.dt,
                                    solver=self.solver, rtol=self.rtol)
         self.last_result = result
-        out = {}
+        raw = {}
         for c in self.channels:
             trace = result[c.trace]
             y = c.sign * c.gain * np.interp(self.t, result.t, trace) + c.offset
             if self.ref == "gauge" and result.unit(c.trace) == "Pa":
                 y = y - self.circuit.fluid.p_atm
-            sn = self.sensor[c.column]
-            if sn["lag"] > 0:
-                y = first_order_lag(self.t, y, sn["lag"])
-            out[c.column] = sn["gain"] * y + sn["offset"]
-        if values is not None and memo:
-            self.remember(values, out, result)
-        return out
+            raw[c.column] = y
+        self._raw = (key, raw, result) if keep and key is not None else None
+        return raw
+
+    def read(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The channels of :meth:`simulate` read through this replay's sensors."""
+        return read_sensors(self.t, raw, self.sensor)
+
+
+def read_sensors(t, raw: dict[str, np.ndarray], sensor: dict[str, dict]) -> dict[str, np.ndarray]:
+    """Simulated channels ``raw`` (on times ``t`` [s]) as their sensors read
+    them: per column a first-order lag [s], then gain and offset
+    (``sensor[column]``: {"lag", "offset", "gain"})."""
+    out = {}
+    for col, y in raw.items():
+        sn = sensor[col]
+        if sn["lag"] > 0:
+            y = first_order_lag(t, y, sn["lag"])
+        out[col] = sn["gain"] * y + sn["offset"]
+    return out
 
 
 def file_values(circuit: Circuit, refs_values) -> list[tuple[str, float, str]]:

@@ -728,7 +728,9 @@ def _round(ctx: _Context, path: _Path):
         if c.effect.startswith("sensor_") and not (c.effect == "sensor_lag" and
                                                    c.off[0] > 0):
             # a sensor effect acts on the simulated reading only: no new simulation
-            # (a declared lag is in the base runs already: its refit is simulated)
+            # (a declared lag is in the base runs already: its refit goes to the
+            # pool, which runs the circuit once a log for every such probe and
+            # reads the channels through each probe's lag)
             sensor_probes[i] = [(g, _sensor_residual(bases, c, g[0], coarse))
                                 for g in grid]
             continue

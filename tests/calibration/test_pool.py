@@ -51,8 +51,8 @@ def test_a_pooled_run_is_the_local_run(logs, workers):
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_job_asked_for_again_is_not_run_again(logs, workers):
     """Two replay sets (as a diagnosis's probe and a fit's scan) asking for the
-    same log, parameters, values and tolerance get the same future, counted
-    in ``repeats``; another value, another tolerance or another log is run.
+    same log, parameters, values and tolerance get the same run, counted in
+    ``repeats``; another value, another tolerance or another log is run.
     The answer handed back is the run's own (equal to a local run)."""
     c = hydrasim.load_circuit(CIRCUIT)
     refs = [ParamRef.parse(k, c) for k in TRUTH]
@@ -60,16 +60,18 @@ def test_a_job_asked_for_again_is_not_run_again(logs, workers):
     with SimPool(c, logs, workers=workers) as pool:
         first = pool.submit(logs[0], refs, None, x, 1e-6)
         again = pool.submit(logs[0], refs, None, [np.float64(v) for v in x], 1e-6)
-        assert again is first and pool.repeats == 1
+        assert pool.repeats == 1 and pool.runs == 1
         others = [pool.submit(logs[0], refs, None, [700.0, 5000.0000001], 1e-6),
                   pool.submit(logs[0], refs, None, x, 1e-5),
                   pool.submit(logs[1], refs, None, x, 1e-6)]
-        assert all(f is not first for f in others) and pool.repeats == 1
-        assert pool.runs == 4
+        assert pool.repeats == 1 and pool.runs == 4
+        assert all(f.result()[0] == "ok" for f in others)
         rs = ReplaySet(c, logs[:1], [[r] for r in refs], rtol=1e-6, pool=pool)
         (rp, sim), = rs.runs(x)
         assert pool.repeats == 2 and rp.runs == 1      # counted as the set's run
         status, out = first.result()
+        assert all(np.array_equal(out[k], again.result()[1][k])
+                   for k in out)
     local = Replay(c, logs[0], refs, rtol=1e-6).run(x)
     assert status == "ok"
     for col in local:
@@ -147,3 +149,24 @@ def test_a_failed_thread_cancels_the_jobs_not_started(logs):
             pool.submit(logs[0], refs, None, [1.5e9], 1e-6)
     finally:
         pool.shutdown()
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_jobs_that_differ_in_a_sensor_alone_share_one_run(logs, workers):
+    """A sensor's lag, offset or gain acts on the reading only: jobs that
+    differ there alone are one simulation, each read through its own sensor
+    as a local replay reads it."""
+    c = hydrasim.load_circuit(CIRCUIT)
+    keys = ["cyl.coulomb_friction", "channel:cyl.p_cap.lag", "channel:cyl.p_rod.offset"]
+    refs = [ParamRef.parse(k, c) for k in keys]
+    xs = [[700.0, 0.0, 0.0], [700.0, 0.03, 0.0], [700.0, 0.01, 2e5]]
+    with SimPool(c, logs, workers=workers) as pool:
+        got = [pool.submit(logs[0], refs, None, x, 1e-6).result() for x in xs]
+        assert pool.runs == 1
+        assert pool.submit(logs[0], refs, None, [900.0, 0.0, 0.0], 1e-6).result()[0] == "ok"
+        assert pool.runs == 2
+    for x, (status, sim) in zip(xs, got):
+        assert status == "ok"
+        local = Replay(c, logs[0], refs, rtol=1e-6).run(x)
+        assert set(sim) == set(local)
+        assert all(np.array_equal(sim[k], local[k]) for k in local), x
