@@ -146,7 +146,7 @@ def measure(circuit: Circuit, logs: list[Log], actuators, lag: float = 0.0,
     pressures that much later); ``pins``: per actuator the ring-down's
     ``(F_s [N], v_eps [m/s])``."""
     from hydrasim.components.linkages import ExcavatorLinkage
-    from hydrasim.soil.dig import SPEED_WINDOW, _derivatives, joint_rates
+    from hydrasim.soil.dig import cylinder_speeds, joint_rates
     fm = FrictionMap()
     links = [c for c in circuit.components.values() if isinstance(c, ExcavatorLinkage)]
     if len(links) != 1:
@@ -176,7 +176,7 @@ def measure(circuit: Circuit, logs: list[Log], actuators, lag: float = 0.0,
             if any(c not in log for c in (a.position, a.p_cap, a.p_rod)):
                 continue
             length = np.asarray(log.column(a.position), float)
-            (v,) = _derivatives(t, length, SPEED_WINDOW, (1,))
+            v = cylinder_speeds(t, length)
             x = length - a.position_offset
             p_cap, p_rod = (np.interp(t + lag, t, np.asarray(log.column(c), float))
                             for c in (a.p_cap, a.p_rod))

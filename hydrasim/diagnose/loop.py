@@ -706,6 +706,7 @@ def _round(ctx: _Context, path: _Path):
     # timing effects make the cost multimodal (a delay of one ringing period fits
     # the ringing again): they are probed on a grid, and the best point is the probe
     jobs, owner = [], []
+    runs0 = pool.runs
     centres = sorted({round(v, 4) for v in lags.values() if v > 0})
     sensor_probes = {}
     current = {r for p in params for r in p.refs}       # what the model already fits
@@ -806,7 +807,7 @@ def _round(ctx: _Context, path: _Path):
     k_round = len(path.rounds) + 1
     ctx.say(f"round {k_round}" + (f" (after {accepted[-1].name})" if accepted else "") +
             f": evidence from {len(jobs) + sum(map(len, sensor_probes.values()))} probes "
-            f"({len(jobs)} simulated, {sum(map(len, jobs))} runs) in {t_fits - t_round:.0f} s; "
+            f"({len(jobs)} simulated, {pool.runs - runs0} runs) in {t_fits - t_round:.0f} s; "
             "fitting " +
             (", ".join(c.name for c, _ in chosen) or "nothing"))
     batch = 1

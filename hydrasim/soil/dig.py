@@ -32,11 +32,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hydrasim.components.linkages import JOINTS
 from hydrasim.components.soil import terrain_slope
 from hydrasim.mechanics import statics as S
 from hydrasim.soil.terrain import Terrain
 
-JOINTS = ("boom", "arm", "bucket")
 RAKE_MIN, RAKE_MAX = 0.26, 1.5708          # rad, as the fee_soil component
 
 
@@ -224,6 +224,14 @@ def joint_rates(t, q) -> tuple[np.ndarray, np.ndarray]:
     return qd, qdd
 
 
+def cylinder_speeds(t, lengths) -> np.ndarray:
+    """Speeds [m/s] of the cylinder lengths ``lengths`` [m] (along the first
+    axis) sampled at ``t``, over :data:`SPEED_WINDOW` (what their friction
+    sees)."""
+    (v,) = _derivatives(t, np.asarray(lengths, float), SPEED_WINDOW, (1,))
+    return v
+
+
 def cylinder_friction(machine: Machine, t, lengths, p_cap=None, p_rod=None) -> np.ndarray:
     """(n, 3) [N]: the friction the cylinders of each joint oppose their
     measured motion with (``lengths`` (n, 3) pin to pin [m], their speed over
@@ -234,7 +242,7 @@ def cylinder_friction(machine: Machine, t, lengths, p_cap=None, p_rod=None) -> n
     out = np.zeros((len(t), len(JOINTS)))
     if not machine.friction:
         return out
-    (v,) = _derivatives(t, np.asarray(lengths, float), SPEED_WINDOW, (1,))
+    v = cylinder_speeds(t, lengths)
     for k, j in enumerate(JOINTS):
         law = machine.friction.get(j)
         if law is not None:

@@ -16,11 +16,11 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from hydrasim.circuit import Circuit
+from hydrasim.components.linkages import JOINTS
 from hydrasim.errors import HydrasimError
 from hydrasim.fielddata import Log
 from hydrasim.surrogate.net import Sequence
 
-JOINTS = ("boom", "arm", "bucket")
 DERIVATIVE_WINDOW = 7      # samples
 
 
