@@ -7,7 +7,9 @@
 # passage pi*d*(x_vmax - clamp(|x| + 1 um, 0, x_vmax)); written here as signed
 # metering tables over the spool position (exactly piecewise linear).
 # Everything but the tanks starts at 0 Pa absolute, as in the Hopsan model.
-# Not modelled: the relief valve's 0.5 MPa hysteresis band (see docs/peer-check.md).
+# Left out: the relief valve's 0.5 MPa hysteresis band (relief_valve has the
+# option, `hysteresis`; declared, it moves the pulse pressures away from
+# Hopsan's: see docs/peer-check.md).
 name: hopsan open centre
 fluid:
   density: 890 kg/m^3

@@ -56,9 +56,10 @@ KEEP = 16
 #: refits the bucket's cushions, fitted in round 1, and as the effect accepted
 #: in between is a reading's gain (not simulated), their runs are round 1's.
 #: Every such repeat is found, so the count of simulations does not depend on
-#: how the fit threads interleave (1,150 every time; with 1024 remembered it
-#: moved between 1,150 and 1,176, as the threads' order decided which old
-#: jobs were still remembered). Peak memory of the diagnosing process:
+#: how the fit threads interleave (the same on every run: 1,162 with today's
+#: library; with 1024 remembered it moved between 1,150 and 1,176, before the
+#: relief hysteresis joined the library, as the threads' order decided which
+#: old jobs were still remembered). Peak memory of the diagnosing process:
 #: 1.05 GB
 REMEMBER = 2048
 

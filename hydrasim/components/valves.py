@@ -120,12 +120,25 @@ def relief_valve_kernel(t, y, yp, res, w, P, I):
     s = I[2]
     o = I[3]
     p_crack, k_cs, inv_kcf, p_ref, k_max, tau, p_tr = P[0], P[1], P[2], P[3], P[4], P[5], P[6]
+    p_h = P[7]
     dp = w[a] - w[b]
     sq_ref = math.sqrt(p_ref)
     b1 = sq_ref / k_cs + smooth_pos(dp, 1e3) * inv_kcf / sq_ref
     k_static = (dp - p_crack) / b1
-    k_target = smooth_clip(k_static, 0.0, k_max, 1e-3 * k_max)
     k = y[s]
+    if p_h > 0.0:
+        # the play: the target holds the opening while k_static stays within
+        # half the band (in opening units) of it, and is the band's edge
+        # beyond it. Its corners are sharp: rounded (C^1) ones either let a
+        # shut valve creep open into the corner or, lying outside the band,
+        # leave no pull at the edge, so that a reseating valve's opening
+        # decays as 1/t instead of at its lag's rate
+        half = 0.5 * p_h / b1
+        lo = smooth_clip(k_static - half, 0.0, k_max, 1e-3 * k_max)
+        hi = smooth_clip(k_static + half, 0.0, k_max, 1e-3 * k_max)
+        k_target = lo if k < lo else hi if k > hi else k
+    else:
+        k_target = smooth_clip(k_static, 0.0, k_max, 1e-3 * k_max)
     if tau > 0.0:
         res[s] = tau * yp[s] - (k_target - k)
     else:
@@ -142,7 +155,7 @@ def relief_valve_kernel(t, y, yp, res, w, P, I):
 @register
 class ReliefValve(Component):
     """Direct-acting pressure relief valve with pressure-flow slope
-    (override) and optional first-order poppet lag.
+    (override), optional first-order poppet lag and optional hysteresis.
 
     Ports: ``P`` (protected side), ``T`` (outlet), hydraulic.
     States: ``opening`` k [m^3/(s Pa^0.5)]: differential when
@@ -153,18 +166,30 @@ class ReliefValve(Component):
     (optional: flow-force droop, default none); ``reference_pressure`` [Pa]
     (7 MPa); ``max_flow`` [m^3/s] fully open at the reference pressure
     drop; ``time_constant`` [s] (0); ``transition_pressure`` [Pa] (1e4:
-    below it the flow law turns laminar).
+    below it the flow law turns laminar); ``hysteresis`` p_h [Pa] (0: none;
+    the poppet's friction: it opens at p_crack + p_h/2 and reseats at
+    p_crack - p_h/2, and holds its opening while the pressure difference
+    moves less than p_h; needs ``time_constant`` > 0, the lag being the
+    opening's memory; Hopsan's and AMESim's relief valves have the same
+    option).
     Equations::
 
         dp       = p_P - p_T
         b1       = sqrt(p_ref)/k_cs + max(dp, 0)/(k_cf sqrt(p_ref))
-        k_target = clip((dp - p_crack)/b1, 0, max_flow/sqrt(p_ref))
+        k_static = (dp - p_crack)/b1
+        k_max    = max_flow/sqrt(p_ref)
+        k_target = clip(k_static, 0, k_max)                      (p_h = 0)
+        k_target = clip(k, clip(k_static - p_h/(2 b1), 0, k_max),
+                           clip(k_static + p_h/(2 b1), 0, k_max))  (p_h > 0)
         tau dk/dt = k_target - k
         Q_PT     = max(k, 0) sqrt(dp)    (regularised near dp = 0; a lagging
                                           k that undershoots 0 passes no flow)
 
     With only ``flow_gradient``: ``Q ~ k_cs (dp - p_crack) sqrt(dp/p_ref)``,
     i.e. the override is about ``Q / k_cs`` near the reference pressure.
+    With hysteresis the steady characteristic has two branches, ``dp =
+    p_crack +- p_h/2 + b1 k`` (opening, closing); between them the opening
+    stays where it was.
     Outputs: ``q`` [m^3/s], ``opening`` [m^3/(s Pa^0.5)].
     """
     type_name = "relief_valve"
@@ -176,7 +201,9 @@ class ReliefValve(Component):
               Param("reference_pressure", "Pa", 7e6, "reference pressure drop", "positive"),
               Param("max_flow", "m^3/s", None, "flow fully open at the reference drop", "positive"),
               Param("time_constant", "s", 0.0, "poppet time constant", "nonnegative"),
-              P_TR)
+              P_TR,
+              Param("hysteresis", "Pa", 0.0, "width of the band the opening holds in "
+                    "(opens at p_crack + p_h/2, reseats at p_crack - p_h/2)", "nonnegative"))
     states = (State("opening", "m^3/s/Pa^0.5", "diff", 1e-7, "equivalent opening k"),)
     outputs = (Output("q", "m^3/s", "flow P->T"), Output("opening", "m^3/s/Pa^0.5", "opening"))
     kernel = relief_valve_kernel
@@ -184,24 +211,33 @@ class ReliefValve(Component):
     def state_kinds(self):
         return ["diff" if self["time_constant"] > 0 else "alg"]
 
+    def validate(self):
+        if self["hysteresis"] > 0 and not self["time_constant"] > 0:
+            return [("hysteresis", "a hysteresis needs a time_constant > 0 (the poppet's "
+                                   "lag is what remembers its opening); give one, e.g. "
+                                   "time_constant: 5 ms")]
+        return []
+
     def shut_below(self, cracking_pressure: float | None = None,
                    flow_gradient: float | None = None) -> float:
         """The pressure difference p_P - p_T [Pa] below which the opening is
         exactly 0 (k_target's rounded corner, 1e-3 of the full opening, ends
-        there), with these values in place of the valve's own. Below it the
-        valve passes nothing, whatever its setting above."""
+        there; for a valve with a hysteresis, half its band lower, where an
+        open valve reseats), with these values in place of the valve's own.
+        Below it the valve passes nothing, whatever its setting above."""
         p_crack = self["cracking_pressure"] if cracking_pressure is None else cracking_pressure
         k_cs = self["flow_gradient"] if flow_gradient is None else flow_gradient
         sq_ref = math.sqrt(self["reference_pressure"])
         # b1 at the setting (it grows with dp): the widest the corner can be below it
         b1 = sq_ref / k_cs + (p_crack + 1e3) / (self["flow_force_gradient"] * sq_ref)
-        return p_crack - 1e-3 * (self["max_flow"] / sq_ref) * b1
+        # an open valve with a hysteresis closes only half its band below the setting
+        return p_crack - 0.5 * self["hysteresis"] - 1e-3 * (self["max_flow"] / sq_ref) * b1
 
     def pack(self, fluid):
         k_max = self["max_flow"] / math.sqrt(self["reference_pressure"])
         return [self["cracking_pressure"], self["flow_gradient"],
                 1.0 / self["flow_force_gradient"], self["reference_pressure"], k_max,
-                self["time_constant"], self["transition_pressure"]]
+                self["time_constant"], self["transition_pressure"], self["hysteresis"]]
 
 
 # --------------------------------------------------------------------------- servo 4/3

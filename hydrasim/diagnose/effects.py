@@ -29,6 +29,7 @@ library already (Hopsan, Simscape Fluids and AMESim offer the same ones):
 | spool_lag | each servo valve / open-centre valve | ``natural_frequency`` [Hz] / ``time_constant`` [s] |
 | relief_setting | each relief valve | ``cracking_pressure`` [Pa] (cracking offset) |
 | relief_override | each relief valve | ``flow_gradient`` [m^3/(s Pa)] (pressure rise with flow) |
+| relief_hysteresis | each relief valve with a poppet lag (``time_constant`` > 0) | ``hysteresis`` [Pa] (opens p_h/2 above its setting, reseats p_h/2 below; Hopsan's and AMESim's option) |
 | back_pressure | the tank | ``pressure`` [Pa abs] (return-line back pressure; one declared above atmosphere is refitted either way, down to atmosphere) |
 | soil_friction | each soil model | ``phi`` [rad] (internal friction angle, refit) |
 | soil_tool_friction | each soil model | ``delta`` [rad] (refit) |
@@ -305,6 +306,13 @@ def candidates(circuit: Circuit, channels: list[str] | None = None) -> list[Cand
                 circuit, [f"{name}.flow_gradient"], 0.01 * k, 10 * k, 0.2 * k)], [k],
                 [0.2 * k], "relief override: the pressure it holds rises with the flow it "
                 "passes (a stiffer spring or a smaller poppet than declared)"))
+            if c["time_constant"] > 0:        # the lag is the opening's memory
+                out.append(_offered(
+                    circuit, "relief_hysteresis", name, [f"{name}.hysteresis"],
+                    c["hysteresis"], 0.03 * p, 1e-3 * p, 0.3 * p,
+                    "relief hysteresis (poppet friction): it opens above its setting and "
+                    "reseats below it, and holds its opening in between; the pressure it "
+                    "holds is higher while its flow grows than while it falls"))
         elif t == "tank":
             # a tank above atmosphere (declared, or fitted on other logs) is refitted
             # either way, down to atmosphere; one at (or below: a gauge model)

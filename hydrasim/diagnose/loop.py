@@ -203,11 +203,11 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
       zero throughout;
     - the spool lag of a valve whose command is a logged column that is zero
       throughout (the spool stays at rest whatever its lag);
-    - a relief's setting (probed 5 % lower) or override where its pressure
-      difference in the base run stays below :data:`RELIEF_IDLE` of its
-      setting and below where the probe's opening starts
-      (``ReliefValve.shut_below``: its opening is exactly 0 there, in the
-      probe as in the base run);
+    - a relief's setting (probed 5 % lower), override or hysteresis where
+      its pressure difference in the base run stays below
+      :data:`RELIEF_IDLE` of its setting and below where the probe's
+      opening starts (``ReliefValve.shut_below``: its opening is exactly 0
+      there, in the probe as in the base run);
     - an end cushion (its probe length) or a declared cushion's throttle
       where the base run's pistons stay out of the cushion zones (the
       cushion's force is exactly 0 outside its length and the fade's corner,
@@ -220,12 +220,16 @@ def _acts_on(c: Candidate, log: Log, base=None, circuit: Circuit | None = None) 
     if c.effect == "spool_lag" and circuit is not None:
         col = _command_column(circuit, c.target)
         return col is None or col not in log or _moves(log, col, False)
-    if c.effect in ("relief_setting", "relief_override") and base is not None:
+    if c.effect in ("relief_setting", "relief_override", "relief_hysteresis") and \
+            base is not None:
         r = base.last_result
         relief = circuit.component(c.target)
         crack, k_cs, probe = relief["cracking_pressure"], relief["flow_gradient"], c.probe[0]
+        # a hysteresis only raises where a shut valve opens (p_crack + p_h/2):
+        # below where the declared one lets it reseat it is shut whatever p_h
         shut = relief.shut_below(min(crack, probe), None) if c.effect == "relief_setting" \
-            else relief.shut_below(None, min(k_cs, probe))
+            else relief.shut_below(None, min(k_cs, probe)) if c.effect == "relief_override" \
+            else relief.shut_below()
         dp = np.asarray(r[f"{c.target}.P.p"]) - np.asarray(r[f"{c.target}.T.p"])
         return float(np.max(dp)) >= min(RELIEF_IDLE * crack, shut)
     if c.effect in ("end_cushion", "cushion_throttle") and base is not None:

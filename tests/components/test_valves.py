@@ -104,6 +104,66 @@ def test_relief_passes_nothing_below_shut_below_and_flows_above(droop):
         assert flow(crack, crack, k_cs)[1] > 0.0
 
 
+def test_relief_hysteresis_opens_high_reseats_low_and_holds_between():
+    """A relief with a 2 MPa hysteresis on a slowly swept pressure (20 +- 3
+    MPa, 0.25 Hz; lag 1 ms): it stays shut until p_crack + p_h/2 on the
+    rise, passes flow down to p_crack - p_h/2 on the fall, follows the
+    opening branch Q = k_cs (dp - p_crack - p_h/2) sqrt(dp/p_ref) while it
+    opens and the closing one (+ p_h/2) while it closes, and holds its
+    opening in between (hand results)."""
+    p_c, h, k_cs = 20e6, 2e6, 1e-9
+    r = run(f"""
+        simulation: {{t_end: 4 s, output_step: 1 ms}}
+        components:
+          sweep: {{type: sine, amplitude: 3 MPa, frequency: 0.25 Hz, offset: {101325 + p_c}}}
+          hi: {{type: pressure_source}}
+          rv: {{type: relief_valve, cracking_pressure: {p_c}, flow_gradient: {k_cs},
+                max_flow: 0.005, time_constant: 1 ms, hysteresis: {h}}}
+          tank: {{type: tank}}
+        connections:
+          - [sweep.out, hi.p_set]
+          - [hi.port, rv.P]
+          - [rv.T, tank.port]
+    """)
+    t = r.t
+    dp = r["rv.P.p"] - r["rv.T.p"]
+    q = r["rv.q"]
+    rising = (t < 1.0)
+    falling = (t > 1.0) & (t < 3.0)
+    corner = 1e-3 * 0.005 / k_cs           # the rounded corner of shut: 1e-3 of full open
+    # shut below p_c + h/2 on the first rise, open above it
+    assert np.all(q[rising & (dp < p_c + h / 2 - corner)] == 0.0)
+    assert np.all(q[rising & (dp > p_c + h / 2 + 5e4)] > 0.0)
+    # on the fall it passes flow below p_c + h/2, down to p_c - h/2
+    assert np.all(q[falling & (dp < p_c + h / 2 - 1e4) & (dp > p_c - h / 2 + 5e4)] > 0.0)
+    below = falling & (dp < p_c - h / 2 - corner)
+    t_x = t[below][0]                      # then the lag (1 ms) takes the opening to 0
+    assert np.all(q[below & (t > t_x + 0.02)] < 1e-8 * q.max())
+    assert np.all(q[falling & (t < t_x) & (dp > p_c - h / 2 + 2 * corner)] > 0.0)
+
+    def branch(d, sign):          # the steady characteristic of each branch
+        return k_cs * (d - p_c + sign * h / 2) * np.sqrt(d / 7e6)
+    # (a MPa into each branch: there the 1 ms lag is under 0.6 % of the flow)
+    op = rising & (dp > p_c + h / 2 + 1e6)
+    assert q[op] == pytest.approx(branch(dp[op], -1), rel=0.01)
+    # closing, after the band is crossed at the top (dp fell by h from its peak)
+    cl = falling & (dp < p_c + 3e6 - h - 2e5) & (dp > p_c - h / 2 + 1e6)
+    assert cl.sum() > 100
+    assert q[cl] == pytest.approx(branch(dp[cl], +1), rel=0.01)
+    # held in between: the opening of the peak while dp falls by less than h
+    k = r["rv.opening"]
+    top = int(np.argmax(dp))
+    held = (t > t[top] + 0.01) & (dp > dp[top] - h + 2e5) & falling
+    assert held.sum() > 50
+    assert k[held] == pytest.approx(k[top], rel=1e-3)
+
+
+def test_relief_hysteresis_without_a_lag_is_refused():
+    from hydrasim import HydrasimError
+    with pytest.raises(HydrasimError, match="hysteresis needs a time_constant"):
+        run(relief_circuit(1e-4, "hysteresis: 1 MPa"))
+
+
 def test_check_valve_blocks_reverse_and_opens_forward():
     r = run("""
         simulation: {t_end: 0.2 s, output_step: 1 ms}

@@ -51,10 +51,32 @@ HOSE_CASES = {
 }
 
 
-def logs_with(tmp_path, truth, circuit=CIRCUIT, traces=LINE_TRACES[:3]):
-    fit = make_log(tmp_path / "fit.csv", truth, circuit=circuit, cmd=command, t_end=3.0, seed=1,
-                   traces=traces)
-    hold = make_log(tmp_path / "hold.csv", truth, circuit=circuit, cmd=command_b, t_end=3.0,
+# the lift with a lagging relief and a supply gauge, damped: relief hysteresis.
+# A relief's hysteresis is measured on a slow sweep of its flow, up and down
+# (the valve opened and shut on ramps, the relief taking what the valve does
+# not); on the steps and sine of the other cases the relief's flow jumps and
+# the lift rings, and it ends 20 % low with an override added (docs/diagnose.md)
+RELIEF = ROOT / "tests" / "diagnose" / "pump_lift_relief.yaml"
+RELIEF_CASES = {
+    "relief_hysteresis": ({"relief.hysteresis": 1.5e6}, "relief_hysteresis(relief)", 1.5e6),
+}
+
+
+def ramps(points):
+    """A command through ``points`` [(t [s], value)], linear between them."""
+    ts, vs = zip(*points)
+    return lambda t: np.interp(t, ts, vs)
+
+
+SWEEPS = (ramps([(0, 0), (0.2, 0), (1.0, 0.6), (1.8, 0), (2.4, -0.4), (3.0, 0)]),
+          ramps([(0, 0), (0.3, 0), (0.9, 0.4), (1.3, 0.4), (2.0, 0), (2.5, -0.3), (3.0, 0)]))
+
+
+def logs_with(tmp_path, truth, circuit=CIRCUIT, traces=LINE_TRACES[:3],
+              commands=(command, command_b)):
+    fit = make_log(tmp_path / "fit.csv", truth, circuit=circuit, cmd=commands[0], t_end=3.0,
+                   seed=1, traces=traces)
+    hold = make_log(tmp_path / "hold.csv", truth, circuit=circuit, cmd=commands[1], t_end=3.0,
                     seed=2, traces=traces)
     return read_log(fit), read_log(hold)
 
@@ -63,7 +85,8 @@ def nrmse(rows):
     return float(np.mean([m.nrmse for m in rows]))
 
 
-@pytest.mark.parametrize("effect", sorted(CASES) + sorted(LINE_CASES) + sorted(HOSE_CASES))
+@pytest.mark.parametrize("effect", sorted(CASES) + sorted(LINE_CASES) + sorted(HOSE_CASES)
+                         + sorted(RELIEF_CASES))
 def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
     if effect in CASES:
         truth, winner, value = CASES[effect]
@@ -71,6 +94,9 @@ def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
     elif effect in HOSE_CASES:
         truth, winner, value = HOSE_CASES[effect]
         circuit, fit, hold = HOSES, *logs_with(tmp_path, truth, HOSES)
+    elif effect in RELIEF_CASES:
+        truth, winner, value = RELIEF_CASES[effect]
+        circuit, fit, hold = RELIEF, *logs_with(tmp_path, truth, RELIEF, LINE_TRACES, SWEEPS)
     else:
         truth, winner, value = LINE_CASES[effect]
         circuit, fit, hold = LINES, *logs_with(tmp_path, truth, LINES, LINE_TRACES)
@@ -83,10 +109,14 @@ def test_diagnose_finds_the_undeclared_effect(tmp_path, effect):
     assert nrmse(d.after_holdout) < 0.0105                    # down to the 1 % noise
 
 
-@pytest.mark.parametrize("circuit", [CIRCUIT, LINES], ids=["lift", "lift_with_lines"])
+@pytest.mark.parametrize("circuit", [CIRCUIT, LINES, RELIEF],
+                         ids=["lift", "lift_with_lines", "lift_with_lagging_relief"])
 def test_diagnose_adds_nothing_to_a_clean_model(tmp_path, circuit):
-    fit, hold = logs_with(tmp_path, {}, circuit, LINE_TRACES if circuit == LINES else
-                          LINE_TRACES[:3])
+    if circuit == RELIEF:
+        fit, hold = logs_with(tmp_path, {}, circuit, LINE_TRACES, SWEEPS)
+    else:
+        fit, hold = logs_with(tmp_path, {}, circuit, LINE_TRACES if circuit == LINES else
+                              LINE_TRACES[:3])
     d = diagnose(hydrasim.load_circuit(circuit), [fit], [hold], workers=2)
     assert d.accepted == []
     assert len(d.rounds) == 1 and d.rounds[0].accepted is None
@@ -475,7 +505,8 @@ def test_reliefs_and_spool_lags_are_not_simulated_where_they_cannot_act():
     a valve whose logged command is zero throughout, are not simulated on that
     log: their run there is the base run's, bit for bit (checked by
     simulating them anyway on boom_updown, at their probe values and further
-    out: relief1 set to 80 %), and they are simulated where they act."""
+    out: relief1 set to 80 %, its hysteresis to 30 % of its setting), and
+    they are simulated where they act."""
     from hydrasim.calibration.fit import ReplaySet
     from hydrasim.diagnose.effects import candidates
     from hydrasim.diagnose.loop import _acts_on
@@ -486,7 +517,8 @@ def test_reliefs_and_spool_lags_are_not_simulated_where_they_cannot_act():
     rs = ReplaySet(c, [boom, arm], [], None, None, 1e-5)
     (rp_boom, base), (rp_arm, _) = rs.runs([])
     cases = (("relief_setting(relief1)", 0.8), ("relief_override(arm_cyl_relief_B)", 0.05),
-             ("spool_lag(arm_valve)", 10.0), ("spool_lag(bucket_valve)", 0.5))
+             ("relief_hysteresis(relief1)", 10.0), ("spool_lag(arm_valve)", 10.0),
+             ("spool_lag(bucket_valve)", 0.5))
     for name, scale in cases:
         cand = lib[name]
         assert not _acts_on(cand, boom, rp_boom, c), name
@@ -497,6 +529,7 @@ def test_reliefs_and_spool_lags_are_not_simulated_where_they_cannot_act():
             np.testing.assert_array_equal(sim[col], y, err_msg=f"{name}: {col}")
     assert _acts_on(lib["relief_setting(relief2)"], arm, rp_arm, c)
     assert _acts_on(lib["relief_setting(boom_cyl_relief_A)"], boom, rp_boom, c)
+    assert _acts_on(lib["relief_hysteresis(relief2)"], arm, rp_arm, c)
     assert _acts_on(lib["spool_lag(boom_valve)"], boom, rp_boom, c)
     assert _acts_on(lib["spool_lag(arm_valve)"], arm, rp_arm, c)
 
