@@ -65,13 +65,17 @@ def warm_up(model: Model) -> float:
     """Load the compiled residual, Jacobian and observer (compiling them the
     first time after an install); returns the seconds it took."""
     t0 = _time.perf_counter()
-    from hydrasim import ida_c    # noqa: F401  (loads or compiles the C callbacks)
+    from hydrasim import ida_c    # loads or compiles the C callbacks
     fn = _Residual(model)
     y = model.y0.copy()
     yp = np.zeros(model.n)
     res = np.zeros(model.n)
     fn(0.0, y, yp, res)
-    _Jacobian(model, fn)(0.0, y, yp, res, 1.0, np.zeros((model.n, model.n)))
+    if not ida_c.AVAILABLE:
+        # only the scikit-sundae fallback calls the Jacobian from Python (a C-order
+        # matrix); the C callback's column-major one was compiled with ida_c: a
+        # warm-up here would compile a second one for nothing (5 s after an install)
+        _Jacobian(model, fn)(0.0, y, yp, res, 1.0, np.zeros((model.n, model.n)))
     model.observe(np.zeros(1), y[None, :], yp[None, :])
     hermite(np.zeros(1), y[None, :], yp[None, :], np.zeros(1))
     return _time.perf_counter() - t0
