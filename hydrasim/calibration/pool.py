@@ -34,7 +34,7 @@ from collections import OrderedDict
 from concurrent.futures import (FIRST_EXCEPTION, Future, ProcessPoolExecutor,
                                 ThreadPoolExecutor, wait)
 
-from hydrasim.calibration.replay import ParamRef, Replay, read_sensors
+from hydrasim.calibration.replay import ParamRef, Replay, declared_sensors, read_sensors
 from hydrasim.circuit import Circuit
 from hydrasim.compare import channel_map
 from hydrasim.errors import HydrasimError
@@ -142,7 +142,7 @@ class SimPool:
         self._jobs_lock = threading.Lock()
         self.runs = 0                               # jobs run (simulations)
         self._t = [lg.t - lg.t[0] for lg in self.logs]      # a replay's time base
-        self._lags = {c.column: c.lag for c in channel_map(circuit)[1]}
+        self._declared = declared_sensors(channel_map(circuit)[1])
         self.repeats = 0                            # jobs handed back, not run again
         if self.workers > 1:
             self._ex = ProcessPoolExecutor(self.workers, initializer=_init_worker,
@@ -172,16 +172,15 @@ class SimPool:
         (:func:`read_sensors`), so jobs that differ only there share one run
         (a declared sensor lag's refit probes ten lags a log and round)."""
         k = self.index(log)
-        sensed = [(r, float(v)) for r, v in zip(refs, values) if r.owner.startswith("channel:")]
-        plant = [(r, float(v)) for r, v in zip(refs, values)
-                 if not r.owner.startswith("channel:")]
+        sensed = [(r, float(v)) for r, v in zip(refs, values) if r.on_reading]
+        plant = [(r, float(v)) for r, v in zip(refs, values) if not r.on_reading]
         job = (k, tuple(r for r, _ in plant), tuple(channels) if channels else None,
                tuple(v for _, v in plant), rtol)
         return _read(self._job(job), self._t[k], self._sensors(sensed))
 
     def _sensors(self, sensed) -> dict[str, dict]:
         """Each compared column's sensor: its declared lag, then ``sensed``."""
-        out = {col: {"lag": lag, "offset": 0.0, "gain": 1.0} for col, lag in self._lags.items()}
+        out = {col: dict(sn) for col, sn in self._declared.items()}
         for r, v in sensed:
             out[r.owner.partition(":")[2]][r.name] = v
         return out

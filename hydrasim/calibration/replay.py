@@ -89,10 +89,16 @@ class ParamRef:
     def virtual(self) -> bool:
         return self.owner.startswith(("drive:", "channel:"))
 
+    @property
+    def on_reading(self) -> bool:
+        """A sensor's lag, offset or gain (``channel:``): it acts on the
+        simulated reading, not on the circuit."""
+        return self.owner.startswith("channel:")
+
     def unit(self, circuit: Circuit) -> str:
         if self.owner.startswith("drive:"):
             return DRIVE_PARAMS[self.name]
-        if self.owner.startswith("channel:"):
+        if self.on_reading:
             return CHANNEL_PARAMS[self.name]
         if self.owner == "fluid":
             return circuit.fluid.UNITS[self.name]
@@ -180,7 +186,7 @@ class Replay:
         self.delay = {col: d.delay for col, d in drive.items()}
         self.drive_gain = {col: d.gain for col, d in drive.items()}
         # the sensor's offset and gain act on top of the channel's declared ones
-        self.sensor = {c.column: {"lag": c.lag, "offset": 0.0, "gain": 1.0} for c in chans}
+        self.sensor = declared_sensors(chans)
         self.model = assemble(self.circuit)
         self.runs = 0
         self._memo = OrderedDict()  # (rtol, values) -> (channels, result) of the last runs
@@ -244,7 +250,7 @@ class Replay:
                     table[col] = float(v)
                     delayed.add(col)
                 continue
-            if p.owner.startswith("channel:"):
+            if p.on_reading:
                 self.sensor[p.owner[8:]][p.name] = float(v)
                 continue
             self._own(p.owner)
@@ -345,7 +351,7 @@ class Replay:
         if values is not None:
             self._apply(values)
             key = (self.rtol, tuple(float(v) for p, v in zip(self.params, values)
-                                    if not p.owner.startswith("channel:")))
+                                    if not p.on_reading))
         if key is not None and self._raw is not None and self._raw[0] == key:
             self.last_result = self._raw[2]
             return self._raw[1]
@@ -366,6 +372,13 @@ class Replay:
     def read(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The channels of :meth:`simulate` read through this replay's sensors."""
         return read_sensors(self.t, raw, self.sensor)
+
+
+def declared_sensors(channels: list[Channel]) -> dict[str, dict]:
+    """Each compared channel's sensor as the circuit declares it: its lag
+    [s], no offset, unit gain (a fitted offset and gain act on top of the
+    channel's declared ones)."""
+    return {c.column: {"lag": c.lag, "offset": 0.0, "gain": 1.0} for c in channels}
 
 
 def read_sensors(t, raw: dict[str, np.ndarray], sensor: dict[str, dict]) -> dict[str, np.ndarray]:
@@ -391,7 +404,7 @@ def file_values(circuit: Circuit, refs_values) -> list[tuple[str, float, str]]:
     declared = {c.column: c for c in chans}
     out, sensor = [], {}
     for ref, v in refs_values:
-        if ref.owner.startswith("channel:") and ref.name in ("gain", "offset"):
+        if ref.on_reading and ref.name in ("gain", "offset"):
             sensor.setdefault(ref.owner[8:], {})[ref.name] = float(v)
         else:
             out.append((ref.key, float(v), ref.unit(circuit)))
